@@ -1,0 +1,73 @@
+"""One error base for everything a user can get wrong, with the data to fix it."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class TaskcentricError(Exception):
+    """Base of every error taskcentric raises for a user's input or environment."""
+
+
+class InvalidInputError(TaskcentricError, ValueError):
+    """A named input has a value that is not valid.
+
+    Args:
+        name: what the input is (a CLI flag, a file field, a parameter name).
+        value: the value given.
+        expected: what would be valid, in words.
+        source: the file the value came from, if any.
+        choices: the valid names, if the input is one of a set.
+    """
+
+    def __init__(
+        self,
+        name: str,
+        value: object,
+        expected: str | None = None,
+        *,
+        source: str | None = None,
+        choices: Iterable[str] | None = None,
+    ) -> None:
+        self.name = name
+        self.value = value
+        self.source = source
+        self.choices = sorted(choices) if choices is not None else None
+        where = f"{source}: " if source else ""
+        if self.choices is not None:
+            expected = "one of: " + ", ".join(self.choices)
+        msg = f"{where}{name} = {value!r} is not valid"
+        if expected:
+            msg += f"; expected {expected}"
+        self.expected = expected
+        super().__init__(msg)
+
+
+class UnknownNameError(InvalidInputError, KeyError):
+    """A name (task, room, arm, frame, joint...) that does not exist."""
+
+    def __init__(
+        self, kind: str, value: str, choices: Iterable[str], *, source: str | None = None
+    ) -> None:
+        super().__init__(kind, value, source=source, choices=choices)
+
+    def __str__(self) -> str:  # KeyError would otherwise quote the message
+        return self.args[0]
+
+
+class ModelFileError(TaskcentricError):
+    """A model, room, task or person file cannot be read or is malformed."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        super().__init__(f"{path}: {problem}")
+
+
+class MissingDependencyError(TaskcentricError, ImportError):
+    """An optional dependency is not installed; the message has the pip line."""
+
+    def __init__(self, module: str, extra: str) -> None:
+        super().__init__(
+            f"{module} is needed for this feature: pip install 'taskcentric[{extra}]'"
+        )

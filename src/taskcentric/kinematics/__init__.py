@@ -1,0 +1,1 @@
+"""Inverse kinematics backends behind one protocol, Jacobians and dexterity."""

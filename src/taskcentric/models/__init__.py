@@ -1,0 +1,1 @@
+"""MuJoCo models built from plain data: the person, the bed, the wheelchair, the robot."""

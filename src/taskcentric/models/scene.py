@@ -1,0 +1,328 @@
+"""The scene every question is asked of: robot + person + furniture in one MuJoCo model.
+
+A :class:`Scene` composes a room file, a person profile and a robot file into
+one ``MjSpec``-built model with a typed parameter map::
+
+    base_x, base_y, base_theta, torso          the robot configuration
+    bed/height, bed/head_rest, ...             furniture DoF (roles from the room file)
+    person/offset_x, person/offset_y, ...      where the person is (uncontrollable)
+    person/neck_rotation                       free parameters (maximized over)
+
+Two variants: ``optimization`` grows furniture by a safety margin (default
+3 cm) and the person's cross-sections by 30 % (original_system.md §2.1);
+``exact`` is the test geometry. Collision queries check only the pairs that
+matter, by collision bits: the moving arm against everything else, or the
+whole robot against the environment.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from typing import Literal
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from taskcentric.errors import InvalidInputError, UnknownNameError
+from taskcentric.models import human, room as room_mod
+from taskcentric.models.robot import (
+    ROBOT_PREFIX,
+    RobotDesc,
+    add_robot,
+    arm_joint_names,
+    load_robot,
+)
+from taskcentric.spatial import invert_transform, make_transform, rot_z
+
+FloatArray = NDArray[np.float64]
+Variant = Literal["optimization", "exact"]
+VARIANTS: tuple[Variant, ...] = ("optimization", "exact")
+Role = Literal["controllable", "uncontrollable", "fixed", "free"]
+
+ROBOT_PARAMETERS = ("base_x", "base_y", "base_theta", "torso")
+# room parameter name -> keyword of the person posture functions
+PERSON_KEYWORDS = {
+    "person/offset_x": "offset_x",
+    "person/offset_y": "offset_y",
+    "person/yaw": "yaw",
+    "person/neck_rotation": "neck_rotation",
+}
+
+# The arm not in use is held tucked in front of the torso (the PR2's standard
+# tuck), inside the base footprint.
+TUCK = {
+    "left": (0.06024, 1.248526, 1.789070, -1.683386, -1.7343417, -0.0962141, -0.0864407),
+    "right": (-0.023593, 1.1072800, -1.5566882, -2.124408, -1.4175, -1.8417, 0.21436),
+}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One scene parameter. Lengths [m], angles [rad].
+
+    ``role``: ``controllable`` (part of a configuration, optimized),
+    ``uncontrollable`` (sampled: ``sigma`` is its Monte Carlo error, ``bounds``
+    its offline sweep range), ``fixed`` (``default`` always), ``free``
+    (maximized over when scoring, over ``values``).
+    """
+
+    name: str
+    role: Role
+    bounds: tuple[float, float]
+    default: float
+    sigma: float = 0.0
+    values: tuple[float, ...] = ()
+
+
+class Scene:
+    """Robot, person and furniture composed into one MuJoCo model.
+
+    Args:
+        room: a room name (``bed``, ``bed_no_wall``, ``wheelchair``) or room file.
+        person: a person name (``male_50th``) or person file.
+        robot: a robot name (``pr2``) or robot file.
+        variant: ``optimization`` (inflated geometry) or ``exact``.
+        margin_m: furniture safety margin of the optimization variant [m].
+        vision_rays_block: the laptop's eye-to-screen rays are obstacles.
+    """
+
+    def __init__(
+        self,
+        room: str | room_mod.Room = "bed",
+        person: str | human.PersonProfile = "male_50th",
+        robot: str | RobotDesc = "pr2",
+        *,
+        variant: Variant = "optimization",
+        margin_m: float = 0.03,
+        vision_rays_block: bool = True,
+    ) -> None:
+        if variant not in VARIANTS:
+            raise InvalidInputError("variant", variant, choices=VARIANTS)
+        if not 0.0 <= margin_m <= 0.3:
+            raise InvalidInputError("margin_m", margin_m, "a safety margin in [0, 0.3] m")
+        self.room = room if isinstance(room, room_mod.Room) else room_mod.load_room(room)
+        self.person = person if isinstance(person, human.PersonProfile) else human.load_person(
+            person)
+        self.robot = robot if isinstance(robot, RobotDesc) else load_robot(robot)
+        self.variant = variant
+        self.margin_m = margin_m if variant == "optimization" else 0.0
+
+        spec = mujoco.MjSpec()
+        spec.modelname = f"taskcentric_{self.room.name}_{variant}"
+        spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+        _add_lights(spec)
+        room_mod.add_room(spec, self.room, inflate_m=self.margin_m)
+        human.add_person(spec, spec.worldbody, self.person, inflate=variant == "optimization")
+        add_robot(spec, spec.worldbody, self.robot)
+        # The shoulder housing sits in the torso shell on the real robot.
+        for side in self.robot.arms:
+            lift = self.robot.arm(side).joints[1].name.removesuffix("_joint")
+            ex = spec.add_exclude()
+            ex.bodyname1 = f"{ROBOT_PREFIX}torso_lift_link"
+            ex.bodyname2 = f"{ROBOT_PREFIX}{lift}_link"
+        self.spec = spec
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._classify_geoms(vision_rays_block)
+        self._qadr = {
+            self.model.joint(j).name: int(self.model.jnt_qposadr[j]) for j in range(self.model.njnt)
+        }
+        self.arm_qpos_adr = {
+            side: np.array([self._qadr[n] for n in arm_joint_names(self.robot, side)])
+            for side in self.robot.arms
+        }
+        self.parameters = self._build_parameters()
+        self._values: dict[str, float] = {}
+        self.active_arm = "left" if "left" in self.robot.arms else next(iter(self.robot.arms))
+        self.configure({})
+
+    # ------------------------------------------------------------------ parameters
+    def _build_parameters(self) -> dict[str, Parameter]:
+        rb = self.room.robot_bounds
+        params: dict[str, Parameter] = {}
+        torso_soft = self.robot.torso.soft or (0.0, 0.0)
+        for name in ROBOT_PARAMETERS:
+            lo, hi = rb[name]
+            if name == "torso":
+                lo, hi = max(lo, torso_soft[0]), min(hi, torso_soft[1])
+            params[name] = Parameter(name, "controllable", (lo, hi), 0.5 * (lo + hi))
+        for name, ps in self.room.parameters.items():
+            params[name] = Parameter(
+                name, ps.role, tuple(ps.bounds), float(ps.default), float(ps.sigma or 0.0),
+                tuple(ps.values or ()),
+            )
+        return params
+
+    def parameter_names(self, role: Role | None = None) -> list[str]:
+        return [n for n, p in self.parameters.items() if role is None or p.role == role]
+
+    def with_bounds(self, name: str, bounds: tuple[float, float]) -> None:
+        """Narrow a parameter's bounds (a user or task constraint)."""
+        p = self._param(name)
+        lo, hi = float(bounds[0]), float(bounds[1])
+        if lo > hi:
+            raise InvalidInputError(f"bounds of {name}", bounds, "lower <= upper")
+        self.parameters[name] = replace(p, bounds=(lo, hi), default=float(np.clip(p.default, lo,
+                                                                                     hi)))
+
+    def _param(self, name: str) -> Parameter:
+        if name not in self.parameters:
+            raise UnknownNameError("scene parameter", name, self.parameters)
+        return self.parameters[name]
+
+    @property
+    def values(self) -> dict[str, float]:
+        """The current value of every parameter."""
+        return dict(self._values)
+
+    # ------------------------------------------------------------------ configure
+    def configure(self, values: Mapping[str, float], *, arm: str | None = None) -> None:
+        """Set parameters (others keep their current or default values) and run kinematics."""
+        for k in values:
+            self._param(k)
+        if arm is not None:
+            self.robot.arm(arm)
+            self.active_arm = arm
+        merged = {n: p.default for n, p in self.parameters.items()}
+        merged.update(self._values)
+        merged.update({k: float(v) for k, v in values.items()})
+        for n, p in self.parameters.items():
+            if p.role == "fixed":
+                merged[n] = p.default
+        self._values = merged
+        qpos = self.data.qpos
+        qpos[:] = self.model.qpos0
+        qpos[self._qadr[f"{ROBOT_PREFIX}base_x"]] = merged["base_x"]
+        qpos[self._qadr[f"{ROBOT_PREFIX}base_y"]] = merged["base_y"]
+        qpos[self._qadr[f"{ROBOT_PREFIX}base_theta"]] = merged["base_theta"]
+        qpos[self._qadr[f"{ROBOT_PREFIX}torso"]] = merged["torso"]
+        for side, adr in self.arm_qpos_adr.items():
+            qpos[adr] = self.robot.arm(side).posture("tucked") if side not in TUCK else np.clip(
+                TUCK[side], *self.robot.arm(side).limits("soft"))
+        for name, v in merged.items():
+            if name in self._qadr:  # furniture joints named as parameters
+                qpos[self._qadr[name]] = v
+        support = room_mod.support_for(self.room, merged)
+        kw = {PERSON_KEYWORDS[k]: v for k, v in merged.items() if k in PERSON_KEYWORDS}
+        if self.room.person_support == "wheelchair":
+            posture = human.posture_seated_in_wheelchair(self.person, support, **kw)
+        else:
+            kw.pop("yaw", None)
+            posture = human.posture_supine_on_bed(self.person, support, **kw)
+        for jn, v in posture.items():
+            qpos[self._qadr[jn]] = v
+        mujoco.mj_kinematics(self.model, self.data)
+
+    # ------------------------------------------------------------------ frames
+    def world_T_base(self) -> FloatArray:
+        """World pose of the robot's ``base_link``, ``(4, 4)``."""
+        b = self.model.body(f"{ROBOT_PREFIX}base_link").id
+        return make_transform(self.data.xpos[b], self.data.xmat[b].reshape(3, 3))
+
+    def world_T_frame(self, frame: str) -> FloatArray:
+        """World pose of a person frame (``head``, ``knee_left``...), ``(4, 4)``."""
+        if frame not in human.FRAMES:
+            raise UnknownNameError("body frame", frame, human.FRAMES)
+        s = self.model.site(f"person/{frame}").id
+        return make_transform(self.data.site_xpos[s], self.data.site_xmat[s].reshape(3, 3))
+
+    def goals_world(self, task) -> FloatArray:
+        """World poses ``(n_goals, 4, 4)`` of a task's goals in the current configuration."""
+        frames = {f: self.world_T_frame(f) for f in set(task.frames)}
+        return np.stack([frames[g.frame] @ g.matrix() for g in task.goals])
+
+    def goals_base(self, task) -> FloatArray:
+        """Goal poses in the robot's ``base_link``, ``(n_goals, 4, 4)``."""
+        return invert_transform(self.world_T_base()) @ self.goals_world(task)
+
+    def tool_world(self, side: str | None = None) -> FloatArray:
+        s = self.model.site(f"{ROBOT_PREFIX}tool_{side or self.active_arm}").id
+        return make_transform(self.data.site_xpos[s], self.data.site_xmat[s].reshape(3, 3))
+
+    # ------------------------------------------------------------------ collision
+    def _classify_geoms(self, rays_block: bool) -> None:
+        m = self.model
+        names = [m.geom(i).name for i in range(m.ngeom)]
+        self.geom_names = names
+        self._is_robot = np.array([n.startswith(ROBOT_PREFIX) for n in names])
+        self._arm_of = np.array(
+            [next((s for s in ("left", "right") if n.startswith(f"{ROBOT_PREFIX}{s}_")), "")
+             for n in names]
+        )
+        collidable = m.geom_group == 1
+        is_ray = np.array(["ray" in n for n in names]) & (m.geom_group == 2)
+        self._env = (collidable & ~self._is_robot) | (is_ray if rays_block else False)
+        self._env_and_body = self._env | (collidable & self._is_robot & (self._arm_of == ""))
+        self._collidable = collidable
+        self._mode: str | None = None
+
+    def _set_mode(self, mode: str) -> None:
+        if self._mode == mode:
+            return
+        m = self.model
+        ct = np.zeros(m.ngeom, dtype=np.int32)
+        ca = np.zeros(m.ngeom, dtype=np.int32)
+        if mode == "robot":  # the whole robot (arms as posed) against the environment
+            ct[self._collidable & self._is_robot] = 1
+            ca[self._env] = 1
+        else:  # one arm against everything else, the robot's own body and other arm included
+            moving = self._collidable & (self._arm_of == mode)
+            ct[moving] = 1
+            ca[(self._env_and_body | (self._collidable & self._is_robot)) & ~moving] = 1
+        m.geom_contype[:] = ct
+        m.geom_conaffinity[:] = ca
+        self._mode = mode
+
+    def robot_in_collision(self) -> bool:
+        """Whether the robot (base, torso, head, arms as posed) touches the environment."""
+        self._set_mode("robot")
+        mujoco.mj_collision(self.model, self.data)
+        return bool(self.data.ncon > 0)
+
+    def arm_collides(self, q: FloatArray, side: str | None = None) -> NDArray[np.bool_]:
+        """For arm configurations ``q`` ``(n, 7)``: does the arm touch anything? ``(n,)``.
+
+        The rest of the scene stays as configured. One collision call per row.
+        """
+        side = side or self.active_arm
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        self._set_mode(side)
+        m, d = self.model, self.data
+        adr = self.arm_qpos_adr[side]
+        saved = d.qpos[adr].copy()
+        out = np.zeros(q.shape[0], dtype=bool)
+        for i, row in enumerate(q):
+            d.qpos[adr] = row
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_collision(m, d)
+            out[i] = d.ncon > 0
+        d.qpos[adr] = saved
+        mujoco.mj_kinematics(m, d)
+        return out
+
+    def contacts(self) -> list[tuple[str, str, float]]:
+        """Geom pairs in contact after the last collision call, with distances [m]."""
+        d = self.data
+        return [
+            (self.geom_names[d.contact[i].geom1], self.geom_names[d.contact[i].geom2],
+             float(d.contact[i].dist))
+            for i in range(d.ncon)
+        ]
+
+
+def _add_lights(spec: mujoco.MjSpec) -> None:
+    spec.visual.headlight.ambient = [0.35, 0.35, 0.35]
+    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
+    spec.visual.global_.offwidth = 1600
+    spec.visual.global_.offheight = 1200
+    light = spec.worldbody.add_light()
+    light.pos = [1.0, 0.0, 3.5]
+    light.dir = [0.0, 0.0, -1.0]
+    light.diffuse = [0.6, 0.6, 0.6]
+
+
+def base_pose_matrix(x: float, y: float, theta: float) -> FloatArray:
+    """``world_T_footprint`` of a planar base pose."""
+    return make_transform((x, y, 0.0), rot_z(theta))

@@ -1,0 +1,242 @@
+"""Task files: goal poses of the gripper tool frame relative to the person's body frames.
+
+A task file (YAML)::
+
+    name: wiping_mouth
+    title: Wiping Mouth
+    arm: left                       # left | right
+    goals:
+      - frame: head                 # a body frame of taskcentric.models.human.FRAMES
+        position: [0.15, 0.0, -0.065]          # [m] in that frame
+        quaternion_xyzw: [0, 0, 1, 0]          # orientation of the tool frame
+        convention: taskcentric     # or original_journal / original_mannequin
+    weights: [1, 1, 1]              # optional, default equal (1/N each)
+    constraints:                    # optional bounds a task imposes on parameters
+      bed/head_rest: {bounds_deg: [55, 75]}
+
+The tool frame is the gripper tool frame: x is the approach axis (out of the
+gripper), y the axis the fingers open along. The original goal tables
+(hrl-assistive) put the approach on the goal's x axis too, so goal rotations
+copy over unchanged (the original's ``goal_B_gripper`` rotation maps onto
+OpenRAVE's end-effector frame, whose z is the tool frame's x).
+
+Frame conventions and the conversion (``convention:``):
+
+* ``taskcentric``: the numbers are in this project's body frames.
+* ``original_journal``: the TOC journal human model (original_system.md §1.1).
+  Its head, arm and forearm frames have the same axes as ours, and its
+  thigh (``quad``) and knee (``calf``) links are tilted about their z axis
+  relative to the limb axes our frames follow: by atan2(0.11044, 0.41218)
+  = 15.0 deg (the thigh link's offset to the knee) and atan2(0.03188, 0.41279)
+  = 4.4 deg (the calf link's offset to the foot). Those two are rotated.
+* ``original_mannequin``: the box/cylinder models of the bedside system
+  (§1.4), where every frame has x out of the body (up, when lying flat) and z
+  toward the head. Converted by the fixed rotation between those axes and ours.
+
+In both cases the frame origins are the same anatomical points (head centre,
+shoulder, elbow, hip, knee, ankle). ``SUPINE_AXES`` gives every frame's axes in
+the world when the person lies on a flat bed; a test checks the model against it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cache
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
+from taskcentric.spatial import make_transform, matrix_to_quat_xyzw, quat_xyzw_to_matrix, rot_z
+
+CONVENTIONS = ("taskcentric", "original_journal", "original_mannequin")
+
+# Columns are the frame's x, y, z axes in the world for a person lying supine on a
+# flat bed (head toward -x, face up +z, left side +y).
+_HEADLIKE = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], dtype=float)  # x=+z, y=+y, z=-x
+_LIMB = np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], dtype=float)  # x=+x, y=+z, z=-y
+_KNEE = np.array([[-1, 0, 0], [0, 0, 1], [0, 1, 0]], dtype=float)  # x=-x, y=+z, z=+y
+_FOOT = _HEADLIKE  # x toward the toes (+z), y=+y (left), z=-x (toward the head)
+
+SUPINE_AXES: dict[str, NDArray[np.float64]] = {
+    "head": _HEADLIKE, "mouth": _HEADLIKE, "forehead": _HEADLIKE, "chest": _HEADLIKE,
+    "eye_left": _HEADLIKE, "eye_right": _HEADLIKE,
+    **{f"{seg}_{side}": _LIMB for seg in ("upper_arm", "forearm", "hand", "thigh", "shin")
+       for side in ("left", "right")},
+    "knee_left": _KNEE, "knee_right": _KNEE,
+    "foot_left": _FOOT, "foot_right": _FOOT,
+}
+
+THIGH_TILT = float(np.arctan2(0.11044, 0.41218))
+CALF_TILT = float(np.arctan2(0.03188, 0.41279))
+_MANNEQUIN = _HEADLIKE  # x out of the body, z toward the head, for every frame
+
+
+def ours_R_original(frame: str, convention: str) -> NDArray[np.float64]:
+    """Rotation taking coordinates in the original frame into ours, ``(3, 3)``."""
+    if convention == "taskcentric":
+        return np.eye(3)
+    if convention == "original_journal":
+        if frame.startswith("thigh_"):
+            return rot_z(-THIGH_TILT)
+        if frame.startswith("knee_"):
+            return rot_z(-CALF_TILT)
+        return np.eye(3)
+    if convention == "original_mannequin":
+        return SUPINE_AXES[frame].T @ _MANNEQUIN
+    raise UnknownNameError("goal convention", convention, CONVENTIONS)
+
+
+@dataclass(frozen=True)
+class TaskGoal:
+    """One goal: ``frame_T_tool`` in body frame ``frame``; position [m], quaternion xyzw."""
+
+    frame: str
+    position: tuple[float, float, float]
+    quaternion_xyzw: tuple[float, float, float, float]
+
+    def matrix(self) -> NDArray[np.float64]:
+        return make_transform(self.position, quat_xyzw_to_matrix(self.quaternion_xyzw))
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    name: str
+    title: str
+    goals: tuple[TaskGoal, ...]
+    weights: tuple[float, ...]
+    arm: str = "left"
+    description: str = ""
+    constraints: dict[str, dict[str, tuple[float, float]]] = field(default_factory=dict)
+    source: str = ""
+
+    @property
+    def n_goals(self) -> int:
+        return len(self.goals)
+
+    @property
+    def frames(self) -> tuple[str, ...]:
+        return tuple(g.frame for g in self.goals)
+
+
+def _tasks_dir():
+    return resources.files("taskcentric") / "data" / "tasks"
+
+
+def list_tasks() -> list[str]:
+    """Names of the built-in tasks."""
+    return sorted(p.name[:-5] for p in _tasks_dir().iterdir() if p.name.endswith(".yaml"))
+
+
+def load_task(name_or_path: str) -> TaskSpec:
+    """A built-in task by name, or a user's task file by path (validated)."""
+    return _load_task_cached(str(name_or_path))
+
+
+def _num_list(v: object, n: int, where: str, path: str) -> tuple[float, ...]:
+    if not isinstance(v, (list, tuple)) or len(v) != n:
+        raise InvalidInputError(where, v, f"a list of {n} numbers", source=path)
+    try:
+        out = tuple(float(x) for x in v)
+    except (TypeError, ValueError):
+        raise InvalidInputError(where, v, f"a list of {n} numbers", source=path) from None
+    if not all(np.isfinite(out)):
+        raise InvalidInputError(where, v, "finite numbers", source=path)
+    return out
+
+
+@cache
+def _load_task_cached(name_or_path: str) -> TaskSpec:
+    if name_or_path.endswith((".yaml", ".yml")) or "/" in name_or_path:
+        path = Path(name_or_path)
+        if not path.is_file():
+            raise ModelFileError(name_or_path, "no such task file")
+        text = path.read_text()
+        src = str(path)
+    else:
+        if name_or_path not in list_tasks():
+            raise UnknownNameError("task", name_or_path, list_tasks())
+        text = (_tasks_dir() / f"{name_or_path}.yaml").read_text()
+        src = f"<built-in task {name_or_path}>"
+    try:
+        d = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ModelFileError(src, f"not valid YAML: {e}") from None
+    return parse_task(d, src)
+
+
+def parse_task(d: object, src: str = "<task>") -> TaskSpec:
+    """Validate a task mapping (as read from YAML) into a :class:`TaskSpec`."""
+    from taskcentric.models.human import FRAMES
+
+    if not isinstance(d, dict):
+        raise ModelFileError(src, "a task file must be a mapping with 'name' and 'goals'")
+    for key in ("name", "goals"):
+        if key not in d:
+            raise InvalidInputError(key, None, "a value (the field is missing)", source=src)
+    arm = d.get("arm", "left")
+    if arm not in ("left", "right"):
+        raise InvalidInputError("arm", arm, source=src, choices=("left", "right"))
+    goals_d = d["goals"]
+    if not isinstance(goals_d, list) or not goals_d:
+        raise InvalidInputError("goals", goals_d, "a non-empty list of goals", source=src)
+    goals = []
+    for i, gd in enumerate(goals_d):
+        where = f"goals[{i}]"
+        if not isinstance(gd, dict):
+            raise InvalidInputError(where, gd, "a mapping with frame, position, quaternion_xyzw",
+                                    source=src)
+        frame = gd.get("frame")
+        if frame not in FRAMES:
+            raise InvalidInputError(f"{where}.frame", frame, source=src, choices=FRAMES)
+        pos = np.array(_num_list(gd.get("position"), 3, f"{where}.position", src))
+        quat = np.array(_num_list(gd.get("quaternion_xyzw", [0, 0, 0, 1]), 4,
+                                  f"{where}.quaternion_xyzw", src))
+        norm = np.linalg.norm(quat)
+        if not 0.9 < norm < 1.1:
+            raise InvalidInputError(f"{where}.quaternion_xyzw", gd.get("quaternion_xyzw"),
+                                    "a unit quaternion (x, y, z, w)", source=src)
+        conv = gd.get("convention", "taskcentric")
+        if conv not in CONVENTIONS:
+            raise InvalidInputError(f"{where}.convention", conv, source=src, choices=CONVENTIONS)
+        R = ours_R_original(frame, conv)
+        pos = R @ pos
+        rot = R @ quat_xyzw_to_matrix(quat / norm)
+        goals.append(TaskGoal(frame, tuple(float(x) for x in pos),
+                              tuple(float(x) for x in matrix_to_quat_xyzw(rot))))
+    weights = d.get("weights")
+    if weights is None:
+        w = tuple(1.0 / len(goals) for _ in goals)
+    else:
+        wl = _num_list(weights, len(goals), "weights", src)
+        if min(wl) < 0 or sum(wl) <= 0:
+            raise InvalidInputError("weights", weights, "non-negative numbers, not all zero",
+                                    source=src)
+        w = tuple(x / sum(wl) for x in wl)
+    constraints: dict[str, dict[str, tuple[float, float]]] = {}
+    for pname, cd in (d.get("constraints") or {}).items():
+        if not isinstance(cd, dict) or not ({"bounds", "bounds_deg"} & set(cd)):
+            raise InvalidInputError(f"constraints.{pname}", cd,
+                                    "a mapping with 'bounds' [lo, hi] or 'bounds_deg'", source=src)
+        if "bounds_deg" in cd:
+            lo, hi = np.radians(_num_list(cd["bounds_deg"], 2, f"constraints.{pname}.bounds_deg",
+                                          src))
+        else:
+            lo, hi = _num_list(cd["bounds"], 2, f"constraints.{pname}.bounds", src)
+        if lo > hi:
+            raise InvalidInputError(f"constraints.{pname}", cd, "lower bound <= upper bound",
+                                    source=src)
+        constraints[str(pname)] = {"bounds": (float(lo), float(hi))}
+    return TaskSpec(
+        name=str(d["name"]),
+        title=str(d.get("title", d["name"])),
+        goals=tuple(goals),
+        weights=w,
+        arm=arm,
+        description=str(d.get("description", "")),
+        constraints=constraints,
+        source=str(d.get("source", src)),
+    )
