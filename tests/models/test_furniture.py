@@ -132,8 +132,14 @@ def test_bed_support_rejects_out_of_range_values():
 
 @pytest.mark.parametrize(
     "build",
-    [fu.add_bed, fu.add_wall, fu.add_wheelchair, fu.add_nightstand, fu.add_overbed_table,
-     fu.add_laptop],
+    [
+        fu.add_bed,
+        fu.add_wall,
+        fu.add_wheelchair,
+        fu.add_nightstand,
+        fu.add_overbed_table,
+        fu.add_laptop,
+    ],
 )
 def test_inflation_grows_every_collision_geom_by_the_margin(build):
     exact, _ = _compile(build, inflate_m=0.0)
@@ -217,8 +223,7 @@ def test_laptop_corner_sites_match_the_screen_face():
     spec = fu.LaptopSpec()
     placement = fu.Placement(x=1.0, y=0.1, z=0.95, yaw=math.pi)
     model, data = _compile(fu.add_laptop, spec=spec, placement=placement)
-    sites = np.array([data.site_xpos[model.site(f"laptop/screen_corner_{i}").id]
-                      for i in range(4)])
+    sites = np.array([data.site_xpos[model.site(f"laptop/screen_corner_{i}").id] for i in range(4)])
     np.testing.assert_allclose(sites, placement.apply(fu.laptop_screen_corners(spec)), atol=1e-9)
     # corners lie on the front face of the screen geom
     g = model.geom("laptop/screen").id

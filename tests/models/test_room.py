@@ -90,7 +90,8 @@ def test_bed_room_numbers_follow_the_reference():
 
 def test_wheelchair_room_numbers_follow_the_reference():
     room = load_room("wheelchair")
-    assert room.support_type == "wheelchair"
+    assert room.person_support == "wheelchair"
+    assert room.support_object == "wheelchair"
     assert room.robot.bounds["x"] == (0.0, 2.5)
     p = room.parameters
     assert p["person/yaw"].role == "uncontrollable"
@@ -135,8 +136,9 @@ def test_bedroom_laptop_stands_on_the_overbed_table_facing_the_head():
     laptop = model.geom("laptop/keyboard").id
     bottom = data.geom_xpos[laptop, 2] - model.geom_size[laptop, 2]
     assert bottom == pytest.approx(table_top)
-    corners = np.array([data.site_xpos[model.site(f"laptop/screen_corner_{i}").id]
-                        for i in range(4)])
+    corners = np.array(
+        [data.site_xpos[model.site(f"laptop/screen_corner_{i}").id] for i in range(4)]
+    )
     assert corners[:, 2].min() > table_top
     # the screen leans away from the person at the head end (-x): top edge at larger x
     assert corners[2:, 0].min() > corners[:2, 0].max()
@@ -171,7 +173,8 @@ def _write(tmp_path, text: str, name: str = "room.yaml"):
 
 def test_good_custom_file_loads(tmp_path):
     room = load_room(_write(tmp_path, GOOD))
-    assert room.name == "custom" and room.support == "bed"
+    assert room.name == "custom" and room.support_object == "bed"
+    assert room.person_support == "bed" and room.robot_bounds["x"] == (0.3, 3.0)
     assert room.parameters["bed/head_rest"].role == "fixed"  # unmentioned joints are fixed at 0
     assert room.robot.initial[0]["y"] == pytest.approx(0.0)
 
@@ -179,34 +182,86 @@ def test_good_custom_file_loads(tmp_path):
 @pytest.mark.parametrize(
     ("old", "new", "error", "pattern"),
     [
-        ("{type: wall,", "{type: sofa,", UnknownNameError,
-         r"room\.yaml: objects\[1\]\.type = 'sofa' .*one of: bed, laptop, nightstand, "
-         r"overbed_table, wall, wheelchair"),
-        ("role: controllable", "role: adjustable", UnknownNameError,
-         r"room\.yaml: parameters\.bed/height\.role = 'adjustable' .*one of: controllable, "
-         r"fixed, free, uncontrollable"),
-        ("bounds: [0.0, 0.25]", "bounds: [0.25, 0.0]", InvalidInputError,
-         r"room\.yaml: parameters\.bed/height\.bounds = \[0\.25, 0\.0\] .*lo <= hi"),
-        ("default: 0.0}", "default: 0.4}", InvalidInputError,
-         r"room\.yaml: parameters\.bed/height\.default = 0\.4 .*within bounds \[0, 0\.25\]"),
-        ("person: {support: bed}\n", "", InvalidInputError,
-         r"room\.yaml: person = <missing> .*required"),
-        ("{type: bed, name: bed}", "{name: bed}", InvalidInputError,
-         r"room\.yaml: objects\[0\]\.type = <missing> .*required"),
-        ("torso: [0.0, 0.3]", "torso_deg: [0.0, 0.3], torso: [0, 1]", InvalidInputError,
-         r"room\.yaml: robot\.bounds\.torso_deg .*only one of torso, torso_deg"),
-        ("theta_deg: [-360, 360], ", "", InvalidInputError,
-         r"room\.yaml: robot\.bounds\.theta = <missing>"),
-        ("support: bed", "support: wall", UnknownNameError,
-         r"room\.yaml: person\.support = 'wall' .*one of: bed"),
-        ("bed/height:", "bed/tilt:", UnknownNameError,
-         r"room\.yaml: parameters = 'bed/tilt' .*bed/head_rest, bed/height, bed/leg_rest"),
-        ("bounds: [0.0, 0.25]", "bounds: [0.0, 0.5]", InvalidInputError,
-         r"parameters\.bed/height\.bounds = \[0\.0, 0\.5\] .*joint range \[0, 0\.25\]"),
-        ("{type: bed, name: bed}", "{type: bed, name: bed, spec: {head_rest_lenght: 1}}",
-         UnknownNameError, r"objects\[0\]\.spec key = 'head_rest_lenght' .*head_rest_length"),
-        ("pose: {x: -0.09}", "pose: {x: far}", InvalidInputError,
-         r"objects\[1\]\.pose\.x = 'far' .*finite number"),
+        (
+            "{type: wall,",
+            "{type: sofa,",
+            UnknownNameError,
+            r"room\.yaml: objects\[1\]\.type = 'sofa' .*one of: bed, laptop, nightstand, "
+            r"overbed_table, wall, wheelchair",
+        ),
+        (
+            "role: controllable",
+            "role: adjustable",
+            UnknownNameError,
+            r"room\.yaml: parameters\.bed/height\.role = 'adjustable' .*one of: controllable, "
+            r"fixed, free, uncontrollable",
+        ),
+        (
+            "bounds: [0.0, 0.25]",
+            "bounds: [0.25, 0.0]",
+            InvalidInputError,
+            r"room\.yaml: parameters\.bed/height\.bounds = \[0\.25, 0\.0\] .*lo <= hi",
+        ),
+        (
+            "default: 0.0}",
+            "default: 0.4}",
+            InvalidInputError,
+            r"room\.yaml: parameters\.bed/height\.default = 0\.4 .*within bounds \[0, 0\.25\]",
+        ),
+        (
+            "person: {support: bed}\n",
+            "",
+            InvalidInputError,
+            r"room\.yaml: person = <missing> .*required",
+        ),
+        (
+            "{type: bed, name: bed}",
+            "{name: bed}",
+            InvalidInputError,
+            r"room\.yaml: objects\[0\]\.type = <missing> .*required",
+        ),
+        (
+            "torso: [0.0, 0.3]",
+            "torso_deg: [0.0, 0.3], torso: [0, 1]",
+            InvalidInputError,
+            r"room\.yaml: robot\.bounds\.torso_deg .*only one of torso, torso_deg",
+        ),
+        (
+            "theta_deg: [-360, 360], ",
+            "",
+            InvalidInputError,
+            r"room\.yaml: robot\.bounds\.theta = <missing>",
+        ),
+        (
+            "support: bed",
+            "support: wall",
+            UnknownNameError,
+            r"room\.yaml: person\.support = 'wall' .*one of: bed",
+        ),
+        (
+            "bed/height:",
+            "bed/tilt:",
+            UnknownNameError,
+            r"room\.yaml: parameters = 'bed/tilt' .*bed/head_rest, bed/height, bed/leg_rest",
+        ),
+        (
+            "bounds: [0.0, 0.25]",
+            "bounds: [0.0, 0.5]",
+            InvalidInputError,
+            r"parameters\.bed/height\.bounds = \[0\.0, 0\.5\] .*joint range \[0, 0\.25\]",
+        ),
+        (
+            "{type: bed, name: bed}",
+            "{type: bed, name: bed, spec: {head_rest_lenght: 1}}",
+            UnknownNameError,
+            r"objects\[0\]\.spec key = 'head_rest_lenght' .*head_rest_length",
+        ),
+        (
+            "pose: {x: -0.09}",
+            "pose: {x: far}",
+            InvalidInputError,
+            r"objects\[1\]\.pose\.x = 'far' .*finite number",
+        ),
     ],
 )
 def test_bad_room_file_names_file_field_and_valid_choices(tmp_path, old, new, error, pattern):
@@ -222,8 +277,9 @@ def test_default_outside_bounds_in_degrees_is_reported_in_degrees(tmp_path):
         "parameters:\n  bed/head_rest: {role: controllable, bounds_deg: [0, 75], "
         "default_deg: 80}\n",
     )
-    with pytest.raises(InvalidInputError,
-                       match=r"parameters\.bed/head_rest\.default = 80\.0 .*\[0, 75\]"):
+    with pytest.raises(
+        InvalidInputError, match=r"parameters\.bed/head_rest\.default = 80\.0 .*\[0, 75\]"
+    ):
         load_room(_write(tmp_path, text))
 
 
@@ -231,8 +287,9 @@ def test_free_and_uncontrollable_need_their_numbers(tmp_path):
     text = GOOD.replace("parameters:\n", "parameters:\n  person/neck_rotation: {role: free}\n")
     with pytest.raises(InvalidInputError, match=r"person/neck_rotation\.values = <missing>"):
         load_room(_write(tmp_path, text))
-    text = GOOD.replace("parameters:\n",
-                        "parameters:\n  person/offset_x: {role: uncontrollable, sigma: -1}\n")
+    text = GOOD.replace(
+        "parameters:\n", "parameters:\n  person/offset_x: {role: uncontrollable, sigma: -1}\n"
+    )
     with pytest.raises(InvalidInputError, match=r"person/offset_x\.sigma = -1\.0 .*>= 0"):
         load_room(_write(tmp_path, text))
 
@@ -255,3 +312,12 @@ def test_unreadable_files_raise_model_file_error(tmp_path):
         load_room(_write(tmp_path, "name: [unclosed\n"))
     with pytest.raises(InvalidInputError, match=r"<top level> = \[1, 2\] .*a mapping"):
         load_room(_write(tmp_path, "[1, 2]\n"))
+
+
+def test_uncontrollable_bounds_default_to_three_sigma(tmp_path):
+    text = GOOD.replace(
+        "parameters:\n", "parameters:\n  person/yaw: {role: uncontrollable, sigma_deg: 5}\n"
+    )
+    p = load_room(_write(tmp_path, text)).parameters["person/yaw"]
+    np.testing.assert_allclose(p.bounds, np.radians([-15, 15]))
+    assert p.angular and p.default == 0.0

@@ -275,8 +275,14 @@ def add_bed(
     base = parent.add_body(name=f"{prefix}base", pos=[placement.x, placement.y, placement.z])
     base.quat = placement.quat_wxyz()
     hb = s.base_width / 2
-    _box(base, f"{prefix}base", [s.base_x_min, -hb, 0.0], [s.base_x_max, hb, s.base_height],
-         inflate_m, _FRAME)
+    _box(
+        base,
+        f"{prefix}base",
+        [s.base_x_min, -hb, 0.0],
+        [s.base_x_max, hb, s.base_height],
+        inflate_m,
+        _FRAME,
+    )
 
     frame = base.add_body(name=f"{prefix}frame")
     frame.add_joint(
@@ -286,16 +292,40 @@ def add_bed(
         range=list(s.height_range),
     )
     hf = s.frame_width / 2
-    _box(frame, f"{prefix}frame", [s.frame_x_min, -hf, s.frame_z_min],
-         [s.frame_x_max, hf, s.platform_top_z], inflate_m, _FRAME)
-    _box(frame, f"{prefix}headboard", [s.frame_x_min, -hf, s.platform_top_z],
-         [s.frame_x_min + s.board_thickness, hf, s.board_top_z], inflate_m, _WOOD)
-    _box(frame, f"{prefix}footboard", [s.frame_x_max - s.board_thickness, -hf, s.platform_top_z],
-         [s.frame_x_max, hf, s.board_top_z], inflate_m, _WOOD)
+    _box(
+        frame,
+        f"{prefix}frame",
+        [s.frame_x_min, -hf, s.frame_z_min],
+        [s.frame_x_max, hf, s.platform_top_z],
+        inflate_m,
+        _FRAME,
+    )
+    _box(
+        frame,
+        f"{prefix}headboard",
+        [s.frame_x_min, -hf, s.platform_top_z],
+        [s.frame_x_min + s.board_thickness, hf, s.board_top_z],
+        inflate_m,
+        _WOOD,
+    )
+    _box(
+        frame,
+        f"{prefix}footboard",
+        [s.frame_x_max - s.board_thickness, -hf, s.platform_top_z],
+        [s.frame_x_max, hf, s.board_top_z],
+        inflate_m,
+        _WOOD,
+    )
     hm = s.mattress_width / 2
     top, thick = s.mattress_top_z, s.mattress_top_z - s.platform_top_z
-    _box(frame, f"{prefix}mattress_seat", [s.head_rest_hinge_x, -hm, top - thick],
-         [s.leg_rest_hinge_x, hm, top], inflate_m, _MATTRESS)
+    _box(
+        frame,
+        f"{prefix}mattress_seat",
+        [s.head_rest_hinge_x, -hm, top - thick],
+        [s.leg_rest_hinge_x, hm, top],
+        inflate_m,
+        _MATTRESS,
+    )
     frame.add_site(name=f"{prefix}head_rest_hinge", pos=[s.head_rest_hinge_x, 0.0, top])
     frame.add_site(
         name=f"{prefix}mattress_top", pos=[(s.head_rest_hinge_x + s.leg_rest_hinge_x) / 2, 0, top]
@@ -309,8 +339,14 @@ def add_bed(
         axis=[0.0, 1.0, 0.0],
         range=_range(head, lo, hi),
     )
-    _box(head, f"{prefix}head_rest_mattress", [-s.head_rest_length, -hm, -thick], [0.0, hm, 0.0],
-         inflate_m, _MATTRESS)
+    _box(
+        head,
+        f"{prefix}head_rest_mattress",
+        [-s.head_rest_length, -hm, -thick],
+        [0.0, hm, 0.0],
+        inflate_m,
+        _MATTRESS,
+    )
 
     leg = frame.add_body(name=f"{prefix}leg_rest", pos=[s.leg_rest_hinge_x, 0.0, top])
     lo, hi = s.joint_ranges()["leg_rest"]
@@ -321,10 +357,15 @@ def add_bed(
         range=_range(leg, lo, hi),
     )
     upper = s.leg_rest_upper_length
-    _box(leg, f"{prefix}leg_rest_upper", [0.0, -hm, -thick], [upper, hm, 0.0], inflate_m,
-         _MATTRESS)
-    _box(leg, f"{prefix}leg_rest_lower", [upper, -hm, -thick],
-         [upper + s.leg_rest_lower_length, hm, 0.0], inflate_m, _MATTRESS)
+    _box(leg, f"{prefix}leg_rest_upper", [0.0, -hm, -thick], [upper, hm, 0.0], inflate_m, _MATTRESS)
+    _box(
+        leg,
+        f"{prefix}leg_rest_lower",
+        [upper, -hm, -thick],
+        [upper + s.leg_rest_lower_length, hm, 0.0],
+        inflate_m,
+        _MATTRESS,
+    )
     return base
 
 
@@ -359,8 +400,14 @@ def add_wall(
     body = parent.add_body(name=f"{prefix}base", pos=[placement.x, placement.y, placement.z])
     body.quat = placement.quat_wxyz()
     hw = spec.width / 2
-    _box(body, f"{prefix}panel", [-spec.thickness, -hw, 0.0], [0.0, hw, spec.height], inflate_m,
-         _WALL)
+    _box(
+        body,
+        f"{prefix}panel",
+        [-spec.thickness, -hw, 0.0],
+        [0.0, hw, spec.height],
+        inflate_m,
+        _WALL,
+    )
     body.add_site(name=f"{prefix}face", pos=[0.0, 0.0, spec.height / 2])
     return body
 
@@ -475,49 +522,114 @@ def add_wheelchair(
     body = parent.add_body(name=f"{prefix}base", pos=[placement.x, placement.y, placement.z])
     body.quat = placement.quat_wxyz()
     hs = s.seat_width / 2
-    _box(body, f"{prefix}seat", [s.seat_back_x, -hs, s.seat_z - 0.02],
-         [s.seat_front_x, hs, s.seat_z], inflate_m, _DARK)
-    _box(body, f"{prefix}seat_frame", [s.seat_back_x, -hs, s.seat_frame_z_min],
-         [s.seat_front_x, hs, s.seat_z - 0.02], inflate_m, _FRAME)
+    _box(
+        body,
+        f"{prefix}seat",
+        [s.seat_back_x, -hs, s.seat_z - 0.02],
+        [s.seat_front_x, hs, s.seat_z],
+        inflate_m,
+        _DARK,
+    )
+    _box(
+        body,
+        f"{prefix}seat_frame",
+        [s.seat_back_x, -hs, s.seat_frame_z_min],
+        [s.seat_front_x, hs, s.seat_z - 0.02],
+        inflate_m,
+        _FRAME,
+    )
 
     # Backrest: front face through the seat-back line, reclined back by r.
     r = math.radians(s.backrest_recline_deg)
     up = np.array([-math.sin(r), 0.0, math.cos(r)])
     front = np.array([math.cos(r), 0.0, math.sin(r)])
     length = (s.backrest_top_z - s.seat_z) / math.cos(r)
-    center = np.array([s.seat_back_x, 0.0, s.seat_z]) + up * length / 2 - front * (
-        s.backrest_thickness / 2
+    center = (
+        np.array([s.seat_back_x, 0.0, s.seat_z])
+        + up * length / 2
+        - front * (s.backrest_thickness / 2)
     )
-    _oriented_box(body, f"{prefix}backrest", center,
-                  [s.backrest_thickness / 2, hs, length / 2], _quat_y(-r), inflate_m, _DARK)
+    _oriented_box(
+        body,
+        f"{prefix}backrest",
+        center,
+        [s.backrest_thickness / 2, hs, length / 2],
+        _quat_y(-r),
+        inflate_m,
+        _DARK,
+    )
 
     for side, sign in (("left", 1.0), ("right", -1.0)):
         y = sign * s.armrest_y
-        _box(body, f"{prefix}armrest_{side}", [s.armrest_x_min, y - s.armrest_width / 2, s.seat_z],
-             [s.armrest_x_max, y + s.armrest_width / 2, s.armrest_top_z], inflate_m, _DARK)
-        _cylinder(body, f"{prefix}rear_wheel_{side}",
-                  [s.rear_wheel_x, sign * s.rear_wheel_y, s.rear_wheel_radius],
-                  s.rear_wheel_radius, s.rear_wheel_width / 2, _QUAT_Z_TO_Y, inflate_m, _FRAME)
-        _cylinder(body, f"{prefix}caster_{side}", [s.caster_x, sign * s.caster_y,
-                  s.caster_height / 2], s.caster_sweep_radius, s.caster_height / 2, None,
-                  inflate_m, _FRAME)
+        _box(
+            body,
+            f"{prefix}armrest_{side}",
+            [s.armrest_x_min, y - s.armrest_width / 2, s.seat_z],
+            [s.armrest_x_max, y + s.armrest_width / 2, s.armrest_top_z],
+            inflate_m,
+            _DARK,
+        )
+        _cylinder(
+            body,
+            f"{prefix}rear_wheel_{side}",
+            [s.rear_wheel_x, sign * s.rear_wheel_y, s.rear_wheel_radius],
+            s.rear_wheel_radius,
+            s.rear_wheel_width / 2,
+            _QUAT_Z_TO_Y,
+            inflate_m,
+            _FRAME,
+        )
+        _cylinder(
+            body,
+            f"{prefix}caster_{side}",
+            [s.caster_x, sign * s.caster_y, s.caster_height / 2],
+            s.caster_sweep_radius,
+            s.caster_height / 2,
+            None,
+            inflate_m,
+            _FRAME,
+        )
         # the tray's side arm, beside the torso, under the forearm
         y_in, y_out = sorted((sign * s.table_cutout_half_width, sign * s.table_half_width))
-        _box(body, f"{prefix}table_{side}", [s.table_x_min, y_in, s.table_z - s.table_thickness],
-             [s.table_cutout_x, y_out, s.table_z], inflate_m, _WOOD)
+        _box(
+            body,
+            f"{prefix}table_{side}",
+            [s.table_x_min, y_in, s.table_z - s.table_thickness],
+            [s.table_cutout_x, y_out, s.table_z],
+            inflate_m,
+            _WOOD,
+        )
     hfr = s.footrest_width / 2
-    _box(body, f"{prefix}footrest",
-         [s.footrest_x_min, -hfr, s.footrest_z - s.footrest_thickness],
-         [s.footrest_x_max, hfr, s.footrest_z], inflate_m, _FRAME)
+    _box(
+        body,
+        f"{prefix}footrest",
+        [s.footrest_x_min, -hfr, s.footrest_z - s.footrest_thickness],
+        [s.footrest_x_max, hfr, s.footrest_z],
+        inflate_m,
+        _FRAME,
+    )
     # hangers joining the footrest to the seat front
-    _box(body, f"{prefix}hangers", [s.seat_front_x - 0.03, -hfr, s.footrest_z],
-         [s.footrest_x_min + 0.03, hfr, s.seat_frame_z_min], inflate_m, _FRAME)
+    _box(
+        body,
+        f"{prefix}hangers",
+        [s.seat_front_x - 0.03, -hfr, s.footrest_z],
+        [s.footrest_x_min + 0.03, hfr, s.seat_frame_z_min],
+        inflate_m,
+        _FRAME,
+    )
     ht = s.table_half_width
-    _box(body, f"{prefix}table_front", [s.table_cutout_x, -ht, s.table_z - s.table_thickness],
-         [s.table_x_max, ht, s.table_z], inflate_m, _WOOD)
+    _box(
+        body,
+        f"{prefix}table_front",
+        [s.table_cutout_x, -ht, s.table_z - s.table_thickness],
+        [s.table_x_max, ht, s.table_z],
+        inflate_m,
+        _WOOD,
+    )
     body.add_site(name=f"{prefix}seat_back", pos=[s.seat_back_x, 0.0, s.seat_z])
-    body.add_site(name=f"{prefix}table_top", pos=[(s.table_cutout_x + s.table_x_max) / 2, 0.0,
-                                                   s.table_z])
+    body.add_site(
+        name=f"{prefix}table_top", pos=[(s.table_cutout_x + s.table_x_max) / 2, 0.0, s.table_z]
+    )
     return body
 
 
@@ -593,13 +705,31 @@ def add_overbed_table(
     body = parent.add_body(name=f"{prefix}base", pos=[placement.x, placement.y, placement.z])
     body.quat = placement.quat_wxyz()
     hd, hl, hc = s.top_depth / 2, s.top_length / 2, s.column_size / 2
-    _box(body, f"{prefix}top", [-hd, -hl, s.top_height - s.top_thickness],
-         [hd, hl, s.top_height], inflate_m, _WOOD)
-    _box(body, f"{prefix}column", [-hc, s.column_y - hc, s.foot_height],
-         [hc, s.column_y + hc, s.top_height - s.top_thickness], inflate_m, _FRAME)
+    _box(
+        body,
+        f"{prefix}top",
+        [-hd, -hl, s.top_height - s.top_thickness],
+        [hd, hl, s.top_height],
+        inflate_m,
+        _WOOD,
+    )
+    _box(
+        body,
+        f"{prefix}column",
+        [-hc, s.column_y - hc, s.foot_height],
+        [hc, s.column_y + hc, s.top_height - s.top_thickness],
+        inflate_m,
+        _FRAME,
+    )
     hf = s.foot_width / 2
-    _box(body, f"{prefix}foot", [-s.foot_length / 2, s.column_y - hf, 0.0],
-         [s.foot_length / 2, s.column_y + hf, s.foot_height], inflate_m, _FRAME)
+    _box(
+        body,
+        f"{prefix}foot",
+        [-s.foot_length / 2, s.column_y - hf, 0.0],
+        [s.foot_length / 2, s.column_y + hf, s.foot_height],
+        inflate_m,
+        _FRAME,
+    )
     body.add_body(name=f"{prefix}top", pos=[0.0, 0.0, s.top_height])
     return body
 
@@ -652,8 +782,14 @@ def add_laptop(
     t = math.radians(s.screen_tilt_deg)
     screen = body.add_body(name=f"{prefix}screen", pos=[-hd, 0.0, s.base_thickness])
     screen.quat = _quat_y(-t)
-    _box(screen, f"{prefix}screen", [-s.screen_thickness, -hw, 0.0], [0.0, hw, s.screen_height],
-         inflate_m, _DARK)
+    _box(
+        screen,
+        f"{prefix}screen",
+        [-s.screen_thickness, -hw, 0.0],
+        [0.0, hw, s.screen_height],
+        inflate_m,
+        _DARK,
+    )
     for i, corner in enumerate(laptop_screen_corners(s)):
         body.add_site(name=f"{prefix}screen_corner_{i}", pos=[float(c) for c in corner])
     return body
@@ -725,12 +861,30 @@ def add_vision_rays(
     names = []
     for i, (a, b) in enumerate(seg):
         fromto = [float(v) for v in (*a, *b)]
-        parent.add_geom(name=f"{prefix}ray_{i}", type=_CAPSULE, fromto=fromto, size=[radius, 0, 0],
-                        group=VISUAL_GROUP, contype=0, conaffinity=0, rgba=list(_RAY),
-                        mass=0.0, density=0.0)
+        parent.add_geom(
+            name=f"{prefix}ray_{i}",
+            type=_CAPSULE,
+            fromto=fromto,
+            size=[radius, 0, 0],
+            group=VISUAL_GROUP,
+            contype=0,
+            conaffinity=0,
+            rgba=list(_RAY),
+            mass=0.0,
+            density=0.0,
+        )
         name = f"{prefix}ray_{i}_collision"
-        parent.add_geom(name=name, type=_CAPSULE, fromto=fromto, size=[radius + inflate_m, 0, 0],
-                        group=RAY_COLLISION_GROUP, contype=0, conaffinity=0, rgba=list(_RAY),
-                        mass=0.0, density=0.0)
+        parent.add_geom(
+            name=name,
+            type=_CAPSULE,
+            fromto=fromto,
+            size=[radius + inflate_m, 0, 0],
+            group=RAY_COLLISION_GROUP,
+            contype=0,
+            conaffinity=0,
+            rgba=list(_RAY),
+            mass=0.0,
+            density=0.0,
+        )
         names.append(name)
     return names

@@ -37,7 +37,8 @@ Roles:
 * ``controllable``: joins the robot configuration in optimization; ``bounds``
   required, ``default`` optional (the midpoint, as the original initialization).
 * ``uncontrollable``: not chosen, only estimated; ``sigma`` (Monte Carlo error,
-  required) and ``bounds`` (offline sweep range, optional); nominal ``default`` 0.
+  required) and ``bounds`` (offline sweep range, optional, default +-3 sigma);
+  nominal ``default`` 0.
 * ``free``: the person chooses; scores are maximized over ``values`` (required).
 
 Joints of the room's objects that ``parameters`` does not name are fixed at 0.
@@ -95,7 +96,8 @@ class ParameterSpec:
         name: ``<object>/<joint>`` or ``person/<dof>``.
         role: fixed, controllable, uncontrollable or free.
         bounds: (lo, hi): optimization bounds (controllable), offline sweep range
-            (uncontrollable), (value, value) for fixed, (min, max) of values for free.
+            (uncontrollable; +-3 sigma unless given), (value, value) for fixed,
+            (min, max) of the values for free.
         default: the fixed value, the optimizer's initial value, the nominal value
             (uncontrollable, 0) or the default choice (free: the value nearest 0).
         sigma: Monte Carlo error standard deviation (uncontrollable only).
@@ -105,7 +107,7 @@ class ParameterSpec:
 
     name: str
     role: Role
-    bounds: tuple[float, float] | None
+    bounds: tuple[float, float]
     default: float
     sigma: float | None = None
     values: tuple[float, ...] | None = None
@@ -149,19 +151,25 @@ class Room:
     name: str
     description: str
     objects: tuple[RoomObject, ...]
-    support: str  # name of the object the person lies or sits on
-    support_type: Literal["bed", "wheelchair"]
+    person_support: Literal["bed", "wheelchair"]  # type of the supporting object
+    support_object: str  # name of the object the person lies or sits on
     parameters: Mapping[str, ParameterSpec]
     robot: RobotSetup
     source: str
+
+    @property
+    def robot_bounds(self) -> Mapping[str, tuple[float, float]]:
+        """Robot ``x``, ``y``, ``theta``, ``torso`` bounds [m, rad] (``robot.bounds``)."""
+        return self.robot.bounds
 
     def object(self, name: str) -> RoomObject:
         """The object called ``name``."""
         for obj in self.objects:
             if obj.name == name:
                 return obj
-        raise UnknownNameError("room object", name, [o.name for o in self.objects],
-                               source=self.source)
+        raise UnknownNameError(
+            "room object", name, [o.name for o in self.objects], source=self.source
+        )
 
     def parameters_with_role(self, role: Role) -> dict[str, ParameterSpec]:
         """The parameters with ``role``, in file order."""
@@ -205,8 +213,7 @@ def load_room(name_or_path: str | os.PathLike[str]) -> Room:
 def room_from_dict(data: object, *, source: str = "<dict>") -> Room:
     """Validate a parsed room file (see the module docstring) into a :class:`Room`."""
     r = _Reader(source)
-    top = r.mapping(data, "", {"name", "description", "objects", "person", "parameters",
-                               "robot"})
+    top = r.mapping(data, "", {"name", "description", "objects", "person", "parameters", "robot"})
     name = r.string(r.get(top, "name", ""), "name")
     description = str(top.get("description", ""))
     objects = r.objects(r.get(top, "objects", ""))
@@ -218,8 +225,7 @@ def room_from_dict(data: object, *, source: str = "<dict>") -> Room:
     support_type = next(o.type for o in objects if o.name == support)
     parameters = r.parameters(top.get("parameters", {}) or {}, objects)
     robot = r.robot(r.get(top, "robot", ""))
-    return Room(name, description, tuple(objects), support, support_type, parameters, robot,
-                source)
+    return Room(name, description, tuple(objects), support_type, support, parameters, robot, source)
 
 
 class _Reader:
@@ -244,8 +250,9 @@ class _Reader:
         if allowed is not None:
             for key in value:
                 if key not in allowed:
-                    raise UnknownNameError(f"{path} key" if path else "key", str(key),
-                                           allowed, source=self.source)
+                    raise UnknownNameError(
+                        f"{path} key" if path else "key", str(key), allowed, source=self.source
+                    )
         return dict(value)
 
     def string(self, value: object, path: str) -> str:
@@ -254,8 +261,10 @@ class _Reader:
         return value
 
     def number(self, value: object, path: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(
-            value
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | float)
+            or not math.isfinite(value)
         ):
             raise self.fail(path, value, "a finite number")
         return float(value)
@@ -268,8 +277,9 @@ class _Reader:
             raise self.fail(path, list(value), "[lo, hi] with lo <= hi")
         return lo, hi
 
-    def unit_value(self, m: Mapping[str, Any], key: str, path: str, kind: str,
-                   required: bool = False) -> tuple[Any, bool]:
+    def unit_value(
+        self, m: Mapping[str, Any], key: str, path: str, kind: str, required: bool = False
+    ) -> tuple[Any, bool]:
         """Read ``key`` or ``key_deg`` (converted to rad); returns (value or None, was_deg)."""
         plain, deg = key in m, f"{key}_deg" in m
         if plain and deg:
@@ -322,8 +332,7 @@ class _Reader:
             m = self.mapping(item, path, {"type", "name", "pose", "spec", "placed_on"})
             kind = self.get(m, "type", path)
             if kind not in OBJECT_TYPES:
-                raise UnknownNameError(f"{path}.type", str(kind), OBJECT_TYPES,
-                                       source=self.source)
+                raise UnknownNameError(f"{path}.type", str(kind), OBJECT_TYPES, source=self.source)
             name = self.string(m.get("name", kind), f"{path}.name")
             if "/" in name:
                 raise self.fail(f"{path}.name", name, "a name without '/'")
@@ -333,15 +342,15 @@ class _Reader:
             if on is not None:
                 tops = [o.name for o in out if OBJECT_TYPES[o.type].has_top]
                 if on not in tops:
-                    raise UnknownNameError(f"{path}.placed_on", str(on), tops,
-                                           source=self.source)
+                    raise UnknownNameError(f"{path}.placed_on", str(on), tops, source=self.source)
             out.append(
                 RoomObject(
                     type=kind,
                     name=name,
                     placement=self.placement(m.get("pose", {}) or {}, f"{path}.pose"),
-                    spec=self.spec(OBJECT_TYPES[kind].spec_type, m.get("spec", {}) or {},
-                                   f"{path}.spec"),
+                    spec=self.spec(
+                        OBJECT_TYPES[kind].spec_type, m.get("spec", {}) or {}, f"{path}.spec"
+                    ),
                     placed_on=on,
                 )
             )
@@ -354,15 +363,19 @@ class _Reader:
         for name, entry in m.items():
             path = f"parameters.{name}"
             if not (isinstance(name, str) and (name in joints or name.startswith("person/"))):
-                raise UnknownNameError("parameters", str(name), [*joints, "person/<dof>"],
-                                       source=self.source)
+                raise UnknownNameError(
+                    "parameters", str(name), [*joints, "person/<dof>"], source=self.source
+                )
             p = self.parameter(str(name), entry, path)
-            if name in joints and p.bounds is not None:
+            if name in joints:
                 obj, joint = joints[name]
                 lo, hi = obj.spec.joint_ranges()[joint]
                 if p.bounds[0] < lo - 1e-9 or p.bounds[1] > hi + 1e-9:
-                    raise self.fail(f"{path}.bounds", list(p.bounds),
-                                    f"bounds within the joint range [{lo:g}, {hi:g}] (m or rad)")
+                    raise self.fail(
+                        f"{path}.bounds",
+                        list(p.bounds),
+                        f"bounds within the joint range [{lo:g}, {hi:g}] (m or rad)",
+                    )
             out[str(name)] = p
         for name in joints:  # joints the file does not mention are fixed at 0
             out.setdefault(name, ParameterSpec(name, "fixed", (0.0, 0.0), 0.0))
@@ -398,21 +411,31 @@ class _Reader:
             if sigma < 0:
                 raise self.fail(f"{path}.sigma", sigma, "a standard deviation >= 0")
             bounds, bdeg = self.unit_value(m, "bounds", path, "pair")
-            if bounds is not None:
+            if bounds is None:
+                bounds = (-3.0 * sigma, 3.0 * sigma)
+            else:
                 self.within(0.0, bounds, f"{path}.bounds", bdeg, what="bounds containing 0")
-            return ParameterSpec(name, "uncontrollable", bounds, 0.0, sigma=sigma,
-                                 angular=deg or bdeg)
+            return ParameterSpec(
+                name, "uncontrollable", bounds, 0.0, sigma=sigma, angular=deg or bdeg
+            )
         values, deg = self.unit_value(m, "values", path, "list", required=True)
         default, _ = self.unit_value(m, "default", path, "number")
         if default is None:
             default = min(values, key=abs)
         elif not any(abs(default - v) < 1e-12 for v in values):
             raise self.fail(f"{path}.default", default, "one of the values")
-        return ParameterSpec(name, "free", (min(values), max(values)), default,
-                             values=tuple(values), angular=deg)
+        return ParameterSpec(
+            name, "free", (min(values), max(values)), default, values=tuple(values), angular=deg
+        )
 
-    def within(self, value: float, bounds: tuple[float, float], field: str, deg: bool,
-               what: str | None = None) -> None:
+    def within(
+        self,
+        value: float,
+        bounds: tuple[float, float],
+        field: str,
+        deg: bool,
+        what: str | None = None,
+    ) -> None:
         if bounds[0] - 1e-12 <= value <= bounds[1] + 1e-12:
             return
         k = 180.0 / math.pi if deg else 1.0
@@ -422,10 +445,14 @@ class _Reader:
 
     def robot(self, value: object) -> RobotSetup:
         m = self.mapping(value, "robot", {"bounds", "initial", "error"})
-        bm = self.mapping(self.get(m, "bounds", "robot"), "robot.bounds",
-                          {k for d in ROBOT_DOFS for k in (d, f"{d}_deg")})
-        bounds = {d: self.unit_value(bm, d, "robot.bounds", "pair", required=True)[0]
-                  for d in ROBOT_DOFS}
+        bm = self.mapping(
+            self.get(m, "bounds", "robot"),
+            "robot.bounds",
+            {k for d in ROBOT_DOFS for k in (d, f"{d}_deg")},
+        )
+        bounds = {
+            d: self.unit_value(bm, d, "robot.bounds", "pair", required=True)[0] for d in ROBOT_DOFS
+        }
         initial = []
         for i, item in enumerate(m.get("initial", [{}]) or [{}]):
             path = f"robot.initial[{i}]"
@@ -437,8 +464,11 @@ class _Reader:
                 self.within(v, bounds[d], f"{path}.{d}_deg" if deg else f"{path}.{d}", deg)
                 config[d] = v
             initial.append(config)
-        em = self.mapping(m.get("error", {}) or {}, "robot.error",
-                          {k for d in ("x", "y", "theta") for k in (d, f"{d}_deg")})
+        em = self.mapping(
+            m.get("error", {}) or {},
+            "robot.error",
+            {k for d in ("x", "y", "theta") for k in (d, f"{d}_deg")},
+        )
         error = {}
         for d in ("x", "y", "theta"):
             v, _ = self.unit_value(em, d, "robot.error", "number")
@@ -481,7 +511,7 @@ def support_for(
 
     Joints missing from ``qpos_values`` take their parameter default.
     """
-    obj = room.object(room.support)
+    obj = room.object(room.support_object)
     if obj.type == "wheelchair":
         return fu.wheelchair_support(obj.spec, obj.placement)
 

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from taskcentric.errors import InvalidInputError, UnknownNameError
 from taskcentric.models import human, room as room_mod
+from taskcentric.models.furniture import RAY_COLLISION_GROUP
 from taskcentric.models.robot import (
     ROBOT_PREFIX,
     RobotDesc,
@@ -143,8 +144,8 @@ class Scene:
         rb = self.room.robot_bounds
         params: dict[str, Parameter] = {}
         torso_soft = self.robot.torso.soft or (0.0, 0.0)
-        for name in ROBOT_PARAMETERS:
-            lo, hi = rb[name]
+        for name, key in zip(ROBOT_PARAMETERS, ("x", "y", "theta", "torso")):
+            lo, hi = rb[key]
             if name == "torso":
                 lo, hi = max(lo, torso_soft[0]), min(hi, torso_soft[1])
             params[name] = Parameter(name, "controllable", (lo, hi), 0.5 * (lo + hi))
@@ -237,6 +238,11 @@ class Scene:
         """Goal poses in the robot's ``base_link``, ``(n_goals, 4, 4)``."""
         return invert_transform(self.world_T_base()) @ self.goals_world(task)
 
+    def shoulder_world(self, side: str | None = None) -> FloatArray:
+        """World position [m] of the arm's shoulder (the lift joint), ``(3,)``."""
+        lift = self.robot.arm(side or self.active_arm).joints[1].name.removesuffix("_joint")
+        return self.data.xpos[self.model.body(f"{ROBOT_PREFIX}{lift}_link").id].copy()
+
     def tool_world(self, side: str | None = None) -> FloatArray:
         s = self.model.site(f"{ROBOT_PREFIX}tool_{side or self.active_arm}").id
         return make_transform(self.data.site_xpos[s], self.data.site_xmat[s].reshape(3, 3))
@@ -252,7 +258,7 @@ class Scene:
              for n in names]
         )
         collidable = m.geom_group == 1
-        is_ray = np.array(["ray" in n for n in names]) & (m.geom_group == 2)
+        is_ray = m.geom_group == RAY_COLLISION_GROUP
         self._env = (collidable & ~self._is_robot) | (is_ray if rays_block else False)
         self._env_and_body = self._env | (collidable & self._is_robot & (self._arm_of == ""))
         self._collidable = collidable

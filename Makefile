@@ -1,0 +1,34 @@
+# Fresh-machine entry points: `make demo` (main job on the defaults) and `make test`.
+PYTHON ?= python3
+VENV   ?= .venv
+PY      = $(VENV)/bin/python
+STAMP   = $(VENV)/.installed
+
+.PHONY: demo test bench lint system clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+system:
+	bash scripts/install-system-deps.sh
+
+demo: system $(STAMP)
+	mkdir -p out
+	$(VENV)/bin/taskcentric tasks list
+	$(VENV)/bin/taskcentric scene render --env bed --task shaving --out out/scene.png
+
+test: system $(STAMP)
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	mkdir -p out
+	$(PY) benchmarks/bench_reach.py --json out/bench_reach.json
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check src tests benchmarks
+
+clean:
+	rm -rf $(VENV) out

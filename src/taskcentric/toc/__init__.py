@@ -1,0 +1,1 @@
+"""Task-centric optimization (TOC): scoring, CMA-ES search, offline sweep, online lookup."""

@@ -1,0 +1,186 @@
+"""TC-reachability, TC-manipulability and the TOC objective of a configuration set.
+
+A *configuration* holds the robot's base pose and torso plus the controllable
+furniture (bed height, head-rest angle). For a set of ``n`` configurations, a
+task and the uncontrollable parameters ``h`` (where the person is)::
+
+    P_R = sum_k w_k max_{r in set, b in free} W(r, x_k)            (Eq. 2.3-2.4)
+    P_M = sum_k w_k max_{r in set, b in free} F(r, x_k)            (Eq. 2.8-2.9)
+    S   = alpha P_R + beta(n) P_M,  alpha = 1, beta(n) = 0.1 0.95^(n-1)   (Eq. 2.10-2.11)
+
+``W`` is 1 when a collision-free IK solution reaches goal ``x_k`` and ``F`` the
+best JLWKI among them (0 if none). The score of a set is the best over its
+non-empty subsets, so a pair that does no better than one of its members
+reports that member (the original's "min of three" rule): the result says
+whether one or two configurations are used, with the score of each.
+
+Where nothing is reached (``P_R = 0``) the score is a negative heuristic that
+pulls the search toward the goals, ordered as in the original: a base far from
+every goal is worst and grows worse with distance; a base in collision is next;
+a base near the goals that reaches none scores by how far the goals are from
+the arm's shoulder.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from taskcentric.errors import InvalidInputError
+from taskcentric.models.scene import ROBOT_PARAMETERS, Scene
+from taskcentric.reach import ReachEvaluator
+from taskcentric.tasks.spec import TaskSpec
+
+FloatArray = NDArray[np.float64]
+
+ALPHA = 1.0
+FAR_M = 1.25  # a base farther than this (horizontally) from every goal reaches none
+
+
+def beta(n: int) -> float:
+    """Eq. 2.11: the manipulability weight of a set of ``n`` configurations."""
+    return 0.1 * 0.95 ** (n - 1)
+
+
+@dataclass(frozen=True)
+class ConfigScore:
+    """One configuration: per goal ``reached`` and ``manip`` (max over free parameters),
+    and ``heuristic`` (< 0; meaningful when nothing is reached)."""
+
+    reached: NDArray[np.bool_]
+    manip: FloatArray
+    heuristic: float
+    status: str  # ok | far | base_collision | unreached
+
+
+@dataclass(frozen=True)
+class SetScore:
+    """The score of a configuration set and how it was reached."""
+
+    score: float
+    reachability: float
+    manipulability: float
+    used: tuple[int, ...]  # indices of the configurations the best subset uses
+    subset_scores: dict[tuple[int, ...], float] = field(default_factory=dict)
+    per_config: tuple[ConfigScore, ...] = ()
+
+
+class TocScorer:
+    """Scores configurations of one task in one scene.
+
+    Args:
+        scene: the scene (optimization or exact variant).
+        task: the task.
+        uncontrollable: values of the uncontrollable parameters ``h`` (default: nominal).
+        arm: which arm (default: the task's).
+        step: redundant-joint sweep step [rad].
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        task: TaskSpec,
+        *,
+        uncontrollable: Mapping[str, float] | None = None,
+        arm: str | None = None,
+        step: float = 0.1,
+    ) -> None:
+        self.scene = scene
+        self.task = task
+        self.arm = arm or task.arm
+        self.evaluator = ReachEvaluator(scene, self.arm, step=step)
+        self.weights = np.asarray(task.weights)
+        unc = dict(uncontrollable or {})
+        for k in unc:
+            if k not in scene.parameters or scene.parameters[k].role != "uncontrollable":
+                raise InvalidInputError(
+                    "uncontrollable parameter", k,
+                    choices=scene.parameter_names("uncontrollable"))
+        self.uncontrollable = unc
+        free = [p for p in scene.parameters.values() if p.role == "free"]
+        grids = [p.values or (p.default,) for p in free]
+        self.free_names = [p.name for p in free]
+        self.free_grid = list(itertools.product(*grids)) or [()]
+        self.n_evaluations = 0
+
+    # -- one configuration ------------------------------------------------
+    def score_config(self, config: Mapping[str, float]) -> ConfigScore:
+        """Reach and JLWKI per goal from one configuration (all scene parameters)."""
+        self.n_evaluations += 1
+        n = self.task.n_goals
+        reached = np.zeros(n, dtype=bool)
+        manip = np.zeros(n)
+        base_xy = np.array([config["base_x"], config["base_y"]])
+        best_h = -np.inf
+        status = "unreached"
+        any_config_ok = False
+        for b in self.free_grid:
+            values = {**config, **self.uncontrollable, **dict(zip(self.free_names, b))}
+            self.scene.configure(values, arm=self.arm)
+            goals = self.scene.goals_world(self.task)
+            d = np.linalg.norm(goals[:, :2, 3] - base_xy, axis=1).min()
+            if d > FAR_M:
+                h, st = -1.0 - 2.0 * (d - FAR_M), "far"
+            elif self.scene.robot_in_collision():
+                h, st = -0.75 - 0.2 * (FAR_M - d) / FAR_M, "base_collision"
+            else:
+                any_config_ok = True
+                res = self.evaluator.evaluate_world(goals)
+                reached |= res.reached
+                manip = np.maximum(manip, res.jlwki)
+                shoulder = self.scene.shoulder_world()
+                excess = np.maximum(
+                    np.linalg.norm(goals[:, :3, 3] - shoulder, axis=1) - 0.5, 0.0)
+                h, st = -0.5 * float(np.mean(np.minimum(excess, 1.0))) - 0.01, "unreached"
+            if h > best_h:
+                best_h, status = h, st
+        if reached.any():
+            status = "ok"
+        elif any_config_ok:
+            status = "unreached"
+        return ConfigScore(reached, manip, float(best_h), status)
+
+    # -- a set --------------------------------------------------------------
+    def score_set(self, configs: Sequence[Mapping[str, float]]) -> SetScore:
+        """The score of a set of configurations (best over its non-empty subsets)."""
+        if not configs:
+            raise InvalidInputError("configs", configs, "at least one configuration")
+        per = tuple(self.score_config(c) for c in configs)
+        return combine(per, self.weights)
+
+
+def combine(per: Sequence[ConfigScore], weights: FloatArray) -> SetScore:
+    """Best subset score of per-configuration results (Eq. 2.10-2.11)."""
+    n = len(per)
+    best: tuple[float, float, float, tuple[int, ...]] | None = None
+    subset_scores: dict[tuple[int, ...], float] = {}
+    for size in range(1, n + 1):
+        for sub in itertools.combinations(range(n), size):
+            reached = np.logical_or.reduce([per[i].reached for i in sub])
+            manip = np.max([per[i].manip for i in sub], axis=0)
+            pr = float(weights @ reached)
+            pm = float(weights @ (manip * reached))
+            if pr > 0:
+                s = ALPHA * pr + beta(size) * pm
+            else:
+                s = max(per[i].heuristic for i in sub)
+            subset_scores[sub] = s
+            if best is None or s > best[0] + 1e-12:
+                best = (s, pr, pm, sub)
+    assert best is not None
+    return SetScore(best[0], best[1], best[2], best[3], subset_scores, tuple(per))
+
+
+def config_values(x: FloatArray, names: Sequence[str]) -> dict[str, float]:
+    return {n: float(v) for n, v in zip(names, x)}
+
+
+def controllable_names(scene: Scene) -> list[str]:
+    """The parameters of one configuration: robot first, then controllable furniture."""
+    furn = [n for n, p in scene.parameters.items()
+            if p.role == "controllable" and n not in ROBOT_PARAMETERS]
+    return list(ROBOT_PARAMETERS) + furn
