@@ -76,8 +76,8 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 
 def cmd_ik(args: argparse.Namespace) -> int:
-    from taskcentric.models.robot import ArmKinematics, load_robot
     from taskcentric.kinematics.solvers import make_solver
+    from taskcentric.models.robot import ArmKinematics, load_robot
     from taskcentric.spatial import make_transform, quat_xyzw_to_matrix, rotation_angle
 
     robot = load_robot(args.robot)
@@ -85,7 +85,9 @@ def cmd_ik(args: argparse.Namespace) -> int:
     p = _floats(args.position, 3, "--position")
     quat = _floats(args.quaternion, 4, "--quaternion")
     if np.linalg.norm(quat) < 1e-9:
-        raise InvalidInputError("--quaternion", args.quaternion, "a non-zero quaternion qx,qy,qz,qw")
+        raise InvalidInputError(
+            "--quaternion", args.quaternion, "a non-zero quaternion qx,qy,qz,qw"
+        )
     if not 0.0 < args.step <= 1.0:
         raise InvalidInputError("--step", args.step, "a sweep step in (0, 1] rad")
     torso = _torso(robot, args.torso)
@@ -96,7 +98,8 @@ def cmd_ik(args: argparse.Namespace) -> int:
     if q.shape[0]:  # keep only rows that reproduce the pose (they all should)
         Tq = kin.fk(torso, q)
         ok = (np.linalg.norm(Tq[:, :3, 3] - p, axis=1) < 1e-6) & (
-            rotation_angle(Tq[:, :3, :3], T[:3, :3]) < 1e-6)
+            rotation_angle(Tq[:, :3, :3], T[:3, :3]) < 1e-6
+        )
         q = q[ok]
     _print({"solutions": [[float(v) for v in row] for row in q]}, args.json)
     return 0
@@ -111,14 +114,23 @@ def cmd_tasks_list(args: argparse.Namespace) -> int:
     rows = []
     for name in list_tasks():
         t = load_task(name)
-        rows.append({"name": name, "title": t.title, "goals": t.n_goals,
-                     "frames": sorted(set(t.frames)), "arm": t.arm})
+        rows.append(
+            {
+                "name": name,
+                "title": t.title,
+                "goals": t.n_goals,
+                "frames": sorted(set(t.frames)),
+                "arm": t.arm,
+            }
+        )
     if args.json:
         print(json.dumps(rows))
     else:
         w = max(len(r["name"]) for r in rows)
         for r in rows:
-            print(f"{r['name']:<{w}}  {r['goals']:>2} goals  {r['title']}  ({', '.join(r['frames'])})")
+            print(
+                f"{r['name']:<{w}}  {r['goals']:>2} goals  {r['title']}  ({', '.join(r['frames'])})"
+            )
     return 0
 
 
@@ -126,13 +138,27 @@ def cmd_tasks_show(args: argparse.Namespace) -> int:
     from taskcentric.tasks import load_task
 
     t = load_task(args.task)
-    print(json.dumps({
-        "name": t.name, "title": t.title, "arm": t.arm, "description": t.description,
-        "goals": [{"frame": g.frame, "position": list(g.position),
-                   "quaternion_xyzw": list(g.quaternion_xyzw)} for g in t.goals],
-        "weights": list(t.weights), "constraints": {k: {"bounds": list(v["bounds"])}
-                                                    for k, v in t.constraints.items()},
-    }, indent=2))
+    print(
+        json.dumps(
+            {
+                "name": t.name,
+                "title": t.title,
+                "arm": t.arm,
+                "description": t.description,
+                "goals": [
+                    {
+                        "frame": g.frame,
+                        "position": list(g.position),
+                        "quaternion_xyzw": list(g.quaternion_xyzw),
+                    }
+                    for g in t.goals
+                ],
+                "weights": list(t.weights),
+                "constraints": {k: {"bounds": list(v["bounds"])} for k, v in t.constraints.items()},
+            },
+            indent=2,
+        )
+    )
     return 0
 
 
@@ -163,8 +189,9 @@ def _base_values(args: argparse.Namespace, scene) -> dict[str, float]:
     else:  # beside the person, facing them
         head = scene.world_T_frame("head")[:3, 3]
         side = 1.0 if scene.room.person_support == "wheelchair" else -1.0
-        vals.update(base_x=float(head[0]) + 0.35, base_y=side * 0.85,
-                    base_theta=float(-side * np.pi / 2))
+        vals.update(
+            base_x=float(head[0]) + 0.35, base_y=side * 0.85, base_theta=float(-side * np.pi / 2)
+        )
     if args.torso is not None:
         vals["torso"] = _torso(scene.robot, args.torso)
     for item in args.set or []:
@@ -187,18 +214,33 @@ def cmd_scene_render(args: argparse.Namespace) -> int:
     scene.configure(_base_values(args, scene), arm=task.arm if task else None)
     goals = scene.goals_world(task) if task else None
     title = f"{scene.room.name}: {task.title}" if task else scene.room.name
-    render_scene(scene, args.out, goals_world=goals, width=args.width, height=args.height,
-                 title=title)
+    render_scene(
+        scene, args.out, goals_world=goals, width=args.width, height=args.height, title=title
+    )
     print(f"wrote {args.out}")
     return 0
 
 
 def cmd_scene_info(args: argparse.Namespace) -> int:
     scene = _scene_from_args(args, args.variant)
-    rows = [{"name": p.name, "role": p.role, "bounds": list(p.bounds), "default": p.default,
-             "sigma": p.sigma, "values": list(p.values)} for p in scene.parameters.values()]
-    out = {"room": scene.room.name, "variant": scene.variant, "nq": int(scene.model.nq),
-           "ngeom": int(scene.model.ngeom), "parameters": rows}
+    rows = [
+        {
+            "name": p.name,
+            "role": p.role,
+            "bounds": list(p.bounds),
+            "default": p.default,
+            "sigma": p.sigma,
+            "values": list(p.values),
+        }
+        for p in scene.parameters.values()
+    ]
+    out = {
+        "room": scene.room.name,
+        "variant": scene.variant,
+        "nq": int(scene.model.nq),
+        "ngeom": int(scene.model.ngeom),
+        "parameters": rows,
+    }
     print(json.dumps(out, indent=None if args.json else 2))
     return 0
 
@@ -260,8 +302,12 @@ def build_parser() -> argparse.ArgumentParser:
     sr.add_argument("--task-file", help="a task file instead of --task")
     sr.add_argument("--base", help="robot base x,y,theta [m, m, rad]")
     sr.add_argument("--torso", type=float)
-    sr.add_argument("--set", action="append", metavar="NAME=VALUE",
-                    help="any scene parameter, e.g. bed/head_rest=0.7")
+    sr.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="any scene parameter, e.g. bed/head_rest=0.7",
+    )
     sr.add_argument("--width", type=int, default=1200)
     sr.add_argument("--height", type=int, default=900)
     sr.add_argument("--out", required=True, help="PNG file to write")

@@ -68,6 +68,4 @@ class MissingDependencyError(TaskcentricError, ImportError):
     """An optional dependency is not installed; the message has the pip line."""
 
     def __init__(self, module: str, extra: str) -> None:
-        super().__init__(
-            f"{module} is needed for this feature: pip install 'taskcentric[{extra}]'"
-        )
+        super().__init__(f"{module} is needed for this feature: pip install 'taskcentric[{extra}]'")

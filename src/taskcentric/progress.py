@@ -13,8 +13,9 @@ class Progress:
     most every ``interval`` seconds, so logs of cluster jobs stay short.
     """
 
-    def __init__(self, total: int | None, label: str, *, enabled: bool = True,
-                 interval: float | None = None) -> None:
+    def __init__(
+        self, total: int | None, label: str, *, enabled: bool = True, interval: float | None = None
+    ) -> None:
         self.total = total
         self.label = label
         self.enabled = enabled

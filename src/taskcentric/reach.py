@@ -1,7 +1,8 @@
 """The one question: from this configuration, which goals can the arm reach, how well?
 
 For a batch of goal poses the :class:`ReachEvaluator` runs, per goal, the full
-sweep of the arm's redundant joint (every IK solution within the soft limits),
+sweep of the arm's redundant joint (every IK solution within the soft limits;
+a second, finer sweep for the goals the first leaves unreached),
 the JLWKI of every solution (Eq. 2.7), and collision checks best-first (highest
 JLWKI first) until one solution is collision-free. A goal is reached when such
 a solution exists; its dexterity is that solution's JLWKI, the maximum over
@@ -13,12 +14,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric.kinematics.base import IKSolver
-from taskcentric.kinematics.solvers import make_solver
 from taskcentric.kinematics.dexterity import jlwki
+from taskcentric.kinematics.solvers import make_solver_pair
 from taskcentric.models.robot import ArmKinematics
 from taskcentric.models.scene import Scene
 from taskcentric.spatial import invert_transform
@@ -37,10 +39,24 @@ class ReachResult:
     q: FloatArray
     n_solutions: NDArray[np.int64]
     n_collision_checks: int
+    checks_per_goal: NDArray[np.int64] | None = None
 
     @property
     def n_goals(self) -> int:
         return int(self.reached.shape[0])
+
+
+@dataclass(frozen=True)
+class ReachCase:
+    """One configured scene and the goals to evaluate from it.
+
+    ``qpos`` is the scene's full joint state ``(nq,)`` (the configuration),
+    ``torso`` [m] its torso height, ``base_T_goals`` ``(k, 4, 4)`` the goals.
+    """
+
+    qpos: FloatArray
+    torso: float
+    base_T_goals: FloatArray
 
 
 class ReachEvaluator:
@@ -51,6 +67,10 @@ class ReachEvaluator:
             currently configured.
         arm: ``left`` or ``right``.
         solver: an :class:`IKSolver`; defaults to the robot file's backend.
+        fine_solver: a finer solver for the goals the first pass leaves unreached
+            (no IK solution, or every one in collision); the default backend's
+            is the same sweep at a quarter of the step. ``None`` with a given
+            ``solver``: one pass only.
         step: sweep step of the redundant joint [rad] for the default solver.
         check_collisions: ``False`` gives kinematic reachability only.
     """
@@ -61,15 +81,62 @@ class ReachEvaluator:
         arm: str = "left",
         solver: IKSolver | None = None,
         *,
+        fine_solver: IKSolver | None = None,
         step: float = 0.1,
         check_collisions: bool = True,
     ) -> None:
         self.scene = scene
         self.kin = ArmKinematics(scene.robot, arm)
         self.arm = self.kin.side
-        self.solver = solver or make_solver(scene.robot.ik_backend, self.kin, step)
+        if solver is None:
+            solver, fine_solver = make_solver_pair(scene.robot.ik_backend, self.kin, step)
+        self.solver = solver
+        self.fine_solver = fine_solver
         self.lower, self.upper = self.kin.arm.limits("soft")
         self.check_collisions = check_collisions
+
+    def case(self, world_T_goals: FloatArray) -> ReachCase:
+        """Snapshot the scene's current configuration with goals given in the world."""
+        base_T = invert_transform(self.scene.world_T_base()) @ np.asarray(world_T_goals)
+        return ReachCase(
+            self.scene.data.qpos.copy(), float(self.scene.values["torso"]), base_T.reshape(-1, 4, 4)
+        )
+
+    def evaluate_many(self, cases: list[ReachCase]) -> list[ReachResult]:
+        """Evaluate many configurations at once: one IK and one JLWKI batch for all
+        their goals, then collision checks best-first, each configuration's goals in
+        its own scene state. This is how a search evaluates a population. The scene's
+        state is restored afterwards."""
+        if not cases:
+            return []
+        sizes = np.array([c.base_T_goals.shape[0] for c in cases])
+        T = np.concatenate([c.base_T_goals for c in cases])
+        torso = np.repeat([c.torso for c in cases], sizes)
+        owner = np.repeat(np.arange(len(cases)), sizes)
+        saved = self.scene.data.qpos.copy()
+        try:
+            flat = self._evaluate(
+                T, torso, owner, lambda k: self.scene.begin_arm_checks(self.arm, cases[k].qpos)
+            )
+        finally:
+            self.scene.data.qpos[:] = saved
+            mujoco.mj_kinematics(self.scene.model, self.scene.data)
+        out, start = [], 0
+        for k in sizes:
+            sl = slice(start, start + k)
+            cpg = flat.checks_per_goal[sl]
+            out.append(
+                ReachResult(
+                    flat.reached[sl],
+                    flat.jlwki[sl],
+                    flat.q[sl],
+                    flat.n_solutions[sl],
+                    int(cpg.sum()),
+                    cpg,
+                )
+            )
+            start += k
+        return out
 
     def evaluate_task(self, task) -> ReachResult:
         """Evaluate a task's goals in the scene's current configuration."""
@@ -80,43 +147,82 @@ class ReachEvaluator:
         return self.evaluate_base(base_T_goals)
 
     def evaluate_base(self, base_T_goals: FloatArray) -> ReachResult:
-        """Evaluate goals given in ``base_link`` ``(n, 4, 4)`` at the scene's torso height."""
+        """Evaluate goals given in ``base_link`` ``(n, 4, 4)`` in the scene as configured."""
         base_T_goals = np.asarray(base_T_goals, dtype=float).reshape(-1, 4, 4)
         n = base_T_goals.shape[0]
-        torso = self.scene.values["torso"]
-        ik = self.solver.solve(base_T_goals, torso)
+        torso = np.full(n, float(self.scene.values["torso"]))
+        adr = self.scene.arm_qpos_adr[self.arm]
+        saved = self.scene.data.qpos[adr].copy()
+        try:
+            return self._evaluate(
+                base_T_goals,
+                torso,
+                np.zeros(n, dtype=np.int64),
+                lambda k: self.scene.begin_arm_checks(self.arm),
+            )
+        finally:
+            self.scene.data.qpos[adr] = saved
+            mujoco.mj_kinematics(self.scene.model, self.scene.data)
+
+    def _evaluate(
+        self, base_T_goals: FloatArray, torso: FloatArray, owner: NDArray[np.int64], enter
+    ) -> ReachResult:
+        res = self._pass(self.solver, base_T_goals, torso, owner, enter)
+        if self.fine_solver is None or res.reached.all():
+            return res
+        todo = np.flatnonzero(~res.reached)
+        fine = self._pass(self.fine_solver, base_T_goals[todo], torso[todo], owner[todo], enter)
+        reached, jl, q = res.reached.copy(), res.jlwki.copy(), res.q.copy()
+        n_sol, checks = res.n_solutions.copy(), res.checks_per_goal.copy()
+        reached[todo] = fine.reached
+        jl[todo] = fine.jlwki
+        q[todo] = fine.q
+        n_sol[todo] += fine.n_solutions
+        checks[todo] += fine.checks_per_goal
+        return ReachResult(reached, jl, q, n_sol, int(checks.sum()), checks)
+
+    def _pass(
+        self,
+        solver: IKSolver,
+        base_T_goals: FloatArray,
+        torso: FloatArray,
+        owner: NDArray[np.int64],
+        enter,
+    ) -> ReachResult:
+        """One sweep: IK, JLWKI, then per goal (grouped by ``owner``, whose scene state
+        ``enter(owner)`` loads) collision checks in decreasing JLWKI until one is free."""
+        n = base_T_goals.shape[0]
+        ik = solver.solve(base_T_goals, torso)
         reached = np.zeros(n, dtype=bool)
         best = np.zeros(n)
         q_best = np.full((n, self.kin.n_joints), np.nan)
         counts = np.bincount(ik.goal_index, minlength=n).astype(np.int64)
+        checks = np.zeros(n, dtype=np.int64)
         if ik.q.shape[0] == 0:
-            return ReachResult(reached, best, q_best, counts, 0)
-        J = self.kin.jacobian(torso, ik.q)
+            return ReachResult(reached, best, q_best, counts, 0, checks)
+        J = self.kin.jacobian(torso[ik.goal_index], ik.q)
         score = jlwki(J, ik.q, self.lower, self.upper)
-        # best first within each goal
-        order = np.lexsort((-score, ik.goal_index))
+        order = np.lexsort((-score, ik.goal_index))  # best first within each goal
         gi, sc, qs = ik.goal_index[order], score[order], ik.q[order]
-        starts = np.searchsorted(gi, np.arange(n))
-        rank = np.arange(gi.shape[0]) - starts[gi]
-        checks = 0
+        starts = np.searchsorted(gi, np.arange(n + 1))
+        goals = np.flatnonzero(counts)
         if not self.check_collisions:
-            first = rank == 0
-            reached[gi[first]] = True
-            best[gi[first]] = sc[first]
-            q_best[gi[first]] = qs[first]
-            return ReachResult(reached, best, q_best, counts, 0)
-        pending = np.ones(gi.shape[0], dtype=bool)
-        r = 0
-        while pending.any():
-            sel = np.flatnonzero(pending & (rank == r))
-            if sel.size == 0:
-                break
-            hit = self.scene.arm_collides(qs[sel], self.arm)
-            checks += sel.size
-            free = sel[~hit]
-            reached[gi[free]] = True
-            best[gi[free]] = sc[free]
-            q_best[gi[free]] = qs[free]
-            pending &= ~reached[gi]
-            r += 1
-        return ReachResult(reached, best, q_best, counts, checks)
+            first = starts[goals]
+            reached[goals] = True
+            best[goals] = sc[first]
+            q_best[goals] = qs[first]
+            return ReachResult(reached, best, q_best, counts, 0, checks)
+        hits = self.scene.arm_hits
+        current = None
+        for g in goals[np.argsort(owner[goals], kind="stable")]:
+            if owner[g] != current:
+                current = owner[g]
+                enter(current)
+            for i in range(starts[g], starts[g + 1]):
+                checks[g] += 1
+                if not hits(qs[i]):
+                    reached[g] = True
+                    best[g] = sc[i]
+                    q_best[g] = qs[i]
+                    break
+        return ReachResult(reached, best, q_best, counts, int(checks.sum()), checks)

@@ -36,8 +36,10 @@ class Pose:
 def make_transform(position: ArrayLike, rotation: ArrayLike | None = None) -> FloatArray:
     """Homogeneous transforms from positions ``(..., 3)`` and rotations ``(..., 3, 3)``."""
     p = np.asarray(position, dtype=float)
-    R = np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3)) if rotation is None else np.asarray(
-        rotation, dtype=float
+    R = (
+        np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3))
+        if rotation is None
+        else np.asarray(rotation, dtype=float)
     )
     shape = np.broadcast_shapes(p.shape[:-1], R.shape[:-2])
     T = np.zeros(shape + (4, 4))

@@ -55,7 +55,8 @@ def test_jlwki_equals_isotropy_mid_range_and_drops_at_a_limit():
     Jall = J.copy()
     Tall = np.full((1, 7), 0.5)
     assert kinematic_isotropy(Jall * np.sqrt(Tall)[:, None, :])[0] == pytest.approx(
-        kinematic_isotropy(Jall)[0])
+        kinematic_isotropy(Jall)[0]
+    )
 
 
 def test_batches_of_any_size():

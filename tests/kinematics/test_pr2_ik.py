@@ -259,3 +259,39 @@ def test_bad_inputs_raise():
         solver.solve(np.zeros((2, 4, 4)), np.zeros(3))
     with pytest.raises(InvalidInputError, match="q shape"):
         pr2_arm_fk("left", 0.1, np.zeros((2, 6)))
+
+
+def test_refinement_pass_recovers_goals_the_coarse_pan_grid_misses():
+    from taskcentric.kinematics.pr2_analytic import Pr2AnalyticIK
+    from taskcentric.kinematics.pr2_limits import PR2_CONTINUOUS, PR2_SOFT_LIMITS
+
+    lo, hi = PR2_SOFT_LIMITS["left"]
+    rng = np.random.default_rng(11)
+    q = rng.uniform(
+        np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi), (3000, 7)
+    )
+    T = pr2_arm_fk("left", 0.1, q)
+    coarse = Pr2AnalyticIK("left", lo, hi, PR2_CONTINUOUS, pan_step=0.1, refine_step=None)
+    refined = Pr2AnalyticIK("left", lo, hi, PR2_CONTINUOUS, pan_step=0.1, refine_step=0.025)
+    rc, rr = coarse.solve(T, 0.1), refined.solve(T, 0.1)
+    found_c = np.isin(np.arange(3000), rc.goal_index)
+    found_r = np.isin(np.arange(3000), rr.goal_index)
+    assert np.all(found_r >= found_c)  # never loses a goal
+    assert found_r.mean() > 0.995 and found_r.sum() > found_c.sum()
+    Tq = pr2_arm_fk("left", 0.1, rr.q)
+    assert np.abs(Tq[:, :3, 3] - T[rr.goal_index, :3, 3]).max() < 1e-6
+    assert np.all(np.diff(rr.goal_index) >= 0)  # rows grouped by goal
+
+
+def test_goals_beyond_reach_are_rejected_early():
+    from taskcentric.kinematics.pr2_analytic import Pr2AnalyticIK
+    from taskcentric.kinematics.pr2_limits import PR2_CONTINUOUS, PR2_SOFT_LIMITS
+
+    lo, hi = PR2_SOFT_LIMITS["left"]
+    solver = Pr2AnalyticIK("left", lo, hi, PR2_CONTINUOUS)
+    far = np.eye(4)[None].repeat(2, axis=0)
+    far[0, :3, 3] = [1.2, 0.188, 0.74]  # wrist 1.02 m from the pan axis: beyond 0.821
+    far[1, :3, 3] = [0.9, 0.188, 0.74]  # wrist 0.77 m away: reachable
+    res = solver.solve(far, 0.0)
+    assert res.n_goals == 2
+    assert 0 not in res.goal_index and 1 in res.goal_index

@@ -12,11 +12,11 @@ import pytest
 from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
 from taskcentric.models import human
 from taskcentric.models.human import (
-    SUPINE_ARM_SINK,
     BODY_JOINTS,
     FRAMES,
     JOINT_NAMES,
     LENGTH_FIELDS,
+    SUPINE_ARM_SINK,
     PersonProfile,
     add_person,
     apply_posture,
@@ -224,7 +224,9 @@ def test_supine_flat_frame_axes():
         ua = f[f"upper_arm_{side}"]
         assert ua[:3, 2] @ -ey > 0.97, side  # not mirrored
         assert ua[:3, 1] @ ez > 0.97, side  # anterior = up
-        assert ua[:3, 0] @ ex > 0.95, side  # toward the elbow = toward the feet (sloping ~10 deg down, as the original)
+        assert ua[:3, 0] @ ex > 0.95, (
+            side
+        )  # toward the elbow = toward the feet (sloping ~10 deg down, as the original)
         assert f[f"knee_{side}"][:3, 0] @ -ex > 0.99, side  # toward the hip
         assert f[f"knee_{side}"][:3, 2] @ ey > 0.99, side
         assert f[f"thigh_{side}"][:3, 0] @ ex > 0.99, side
@@ -270,7 +272,8 @@ def penetrations(model, data, support):
         out[name] = depth - allowed_sink(name)
     for name, corners in box_corners_world(model, data).items():
         out[name] = max(float((-(corners - p) @ n).max()) for p, n in bed_planes(support)) - (
-            allowed_sink(name))
+            allowed_sink(name)
+        )
     return out
 
 

@@ -158,7 +158,9 @@ def test_robot_file_errors(tmp_path):
     with pytest.raises(UnknownNameError, match="pr2"):
         load_robot("pr3")
     bad = tmp_path / "bot.yaml"
-    bad.write_text("name: x\nbase: {}\ntorso: {joint: {name: t, origin: [0, 0], axis: [0,0,1]}}\narms: {}\n")
+    bad.write_text(
+        "name: x\nbase: {}\ntorso: {joint: {name: t, origin: [0, 0], axis: [0,0,1]}}\narms: {}\n"
+    )
     with pytest.raises(ModelFileError, match=r"torso.joint.origin must have 3 numbers"):
         load_robot(str(bad))
     with pytest.raises(UnknownNameError, match="left"):

@@ -1,4 +1,4 @@
-"""The task library: files load, goals convert into our frames, and land where the original's did."""
+"""The task library: files load, goals convert into our frames, land where the original put them."""
 
 import numpy as np
 import pytest
@@ -9,10 +9,19 @@ from taskcentric.tasks import list_tasks, load_task
 from taskcentric.tasks.spec import SUPINE_AXES
 
 EXPECTED_COUNTS = {
-    "wiping_mouth": 3, "feeding": 3, "shaving": 8, "wiping_forehead": 1,
-    "scratching_upper_arm_left": 2, "scratching_upper_arm_right": 2,
-    "scratching_knee_left": 4, "scratching_knee_right": 4, "cleaning_arms": 6,
-    "cleaning_legs": 8, "adjusting_blanket": 4, "arm_hygiene": 6, "bathing_legs": 8,
+    "wiping_mouth": 3,
+    "feeding": 3,
+    "shaving": 8,
+    "wiping_forehead": 1,
+    "scratching_upper_arm_left": 2,
+    "scratching_upper_arm_right": 2,
+    "scratching_knee_left": 4,
+    "scratching_knee_right": 4,
+    "cleaning_arms": 6,
+    "cleaning_legs": 8,
+    "adjusting_blanket": 4,
+    "arm_hygiene": 6,
+    "bathing_legs": 8,
 }
 
 # World goal positions for the flat bed at its lowest height, read from the
@@ -23,8 +32,12 @@ ORIGINAL_WORLD = {
     "wiping_forehead": [(0.265, 0.0, 0.795)],
     "scratching_upper_arm_left": [(0.628, 0.225, 0.736), (0.747, 0.225, 0.718)],
     "scratching_upper_arm_right": [(0.628, -0.225, 0.736), (0.747, -0.225, 0.718)],
-    "scratching_knee_left": [(1.465, 0.086, 0.76), (1.505, 0.086, 0.76),
-                             (1.485, 0.116, 0.76), (1.485, 0.056, 0.76)],
+    "scratching_knee_left": [
+        (1.465, 0.086, 0.76),
+        (1.505, 0.086, 0.76),
+        (1.485, 0.116, 0.76),
+        (1.485, 0.056, 0.76),
+    ],
 }
 
 
@@ -46,8 +59,16 @@ def test_feeding_constrains_the_head_rest():
 @pytest.fixture(scope="module")
 def flat_bed():
     scene = Scene("bed", variant="exact")
-    scene.configure({"bed/height": 0.0, "bed/head_rest": 0.0, "person/offset_x": 0.0,
-                     "person/offset_y": 0.0, "base_x": 3.0, "base_y": 1.5})
+    scene.configure(
+        {
+            "bed/height": 0.0,
+            "bed/head_rest": 0.0,
+            "person/offset_x": 0.0,
+            "person/offset_y": 0.0,
+            "base_x": 3.0,
+            "base_y": 1.5,
+        }
+    )
     return scene
 
 
@@ -107,13 +128,20 @@ def test_user_task_file_errors(tmp_path):
     cases = {
         "frame": ("goals:\n- {frame: elbow, position: [0, 0, 0]}\n", r"goals\[0\]\.frame.*head"),
         "pos": ("goals:\n- {frame: head, position: [0, 0]}\n", r"goals\[0\]\.position.*3 numbers"),
-        "quat": ("goals:\n- {frame: head, position: [0, 0, 0], quaternion_xyzw: [0, 0, 0, 0]}\n",
-                 "unit quaternion"),
+        "quat": (
+            "goals:\n- {frame: head, position: [0, 0, 0], quaternion_xyzw: [0, 0, 0, 0]}\n",
+            "unit quaternion",
+        ),
         "arm": ("arm: middle\ngoals:\n- {frame: head, position: [0, 0, 0]}\n", "left, right"),
-        "conv": ("goals:\n- {frame: head, position: [0, 0, 0], convention: mine}\n",
-                 "original_journal"),
-        "bounds": ("goals:\n- {frame: head, position: [0, 0, 0]}\nconstraints:\n"
-                   "  bed/head_rest: {bounds_deg: [70, 20]}\n", "lower bound"),
+        "conv": (
+            "goals:\n- {frame: head, position: [0, 0, 0], convention: mine}\n",
+            "original_journal",
+        ),
+        "bounds": (
+            "goals:\n- {frame: head, position: [0, 0, 0]}\nconstraints:\n"
+            "  bed/head_rest: {bounds_deg: [70, 20]}\n",
+            "lower bound",
+        ),
     }
     for key, (body, pattern) in cases.items():
         p = tmp_path / f"{key}.yaml"
@@ -125,9 +153,11 @@ def test_user_task_file_errors(tmp_path):
 
 def test_user_task_file_round_trip(tmp_path):
     p = tmp_path / "mine.yaml"
-    p.write_text("name: mine\narm: right\ngoals:\n"
-                 "- {frame: knee_left, position: [0, 0.15, 0], quaternion_xyzw: [0.5, -0.5, -0.5, 0.5]}\n"
-                 "- {frame: head, position: [0.15, 0, 0], quaternion_xyzw: [0, 0, 1, 0]}\n"
-                 "weights: [3, 1]\n")
+    p.write_text(
+        "name: mine\narm: right\ngoals:\n"
+        "- {frame: knee_left, position: [0, 0.15, 0], quaternion_xyzw: [0.5, -0.5, -0.5, 0.5]}\n"
+        "- {frame: head, position: [0.15, 0, 0], quaternion_xyzw: [0, 0, 1, 0]}\n"
+        "weights: [3, 1]\n"
+    )
     t = load_task(str(p))
     assert t.arm == "right" and t.weights == (0.75, 0.25)

@@ -44,6 +44,8 @@ class IKSolver(Protocol):
     arm: Arm
     n_joints: int
 
-    def solve(self, base_T_tool: NDArray[np.float64], torso: float | NDArray[np.float64]) -> IKBatchResult:
+    def solve(
+        self, base_T_tool: NDArray[np.float64], torso: float | NDArray[np.float64]
+    ) -> IKBatchResult:
         """Solve for ``base_T_tool`` ``(n, 4, 4)`` at torso height(s) [m] (scalar or ``(n,)``)."""
         ...

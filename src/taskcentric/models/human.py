@@ -46,7 +46,6 @@ import mujoco
 import numpy as np
 import yaml
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 from scipy.spatial.transform import Rotation
 
 from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
@@ -742,27 +741,59 @@ class _FK:
     def __init__(self, body: BodyDimensions) -> None:
         self.model = _fk_model(body)
         self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._adr = {
+            m.joint(i).name[len("person/") :]: int(m.jnt_qposadr[i]) for i in range(m.njnt)
+        }
+        self._site = {m.site(i).name[len("person/") :]: i for i in range(m.nsite)}
 
     def site(self, q: Mapping[str, float], name: str) -> NDArray[np.float64]:
-        self.data.qpos[:] = 0.0
-        apply_posture(self.model, self.data, {"person/" + k: v for k, v in q.items()})
+        qpos = self.data.qpos
+        qpos[:] = 0.0
+        for k, v in q.items():
+            qpos[self._adr[k]] = v
         mujoco.mj_kinematics(self.model, self.data)
-        return self.data.site(f"person/{name}").xpos.copy()
+        return self.data.site_xpos[self._site[name]].copy()
 
 
-def _first_root(f: Callable[[float], float], lo: float, hi: float, n: int = 48) -> float:
+@lru_cache(maxsize=16)
+def _fk_for(body: BodyDimensions) -> _FK:
+    return _FK(body)
+
+
+def _first_root(f: Callable[[float], float], lo: float, hi: float) -> float:
     """Smallest x in [lo, hi] with f(x) = 0 for f rising through 0; lo if f(lo) >= 0.
 
-    With no crossing the x of the largest f on the grid is returned.
+    ``f`` must be a sinusoid ``c0 + c1 cos x + c2 sin x``, as is any coordinate of
+    a point moved by one hinge angle: three evaluations fit it and the roots follow
+    in closed form. With no crossing the x of the largest f in [lo, hi] is returned.
     """
-    xs = np.linspace(lo, hi, n)
-    fs = [f(float(x)) for x in xs]
+    xs = np.array([lo, 0.5 * (lo + hi), hi])
+    if hi - lo < 1e-9:
+        return float(lo)
+    fs = np.array([f(float(x)) for x in xs])
     if fs[0] >= 0.0:
-        return lo
-    for i in range(1, n):
-        if fs[i] >= 0.0:
-            return float(brentq(f, xs[i - 1], xs[i], xtol=1e-7))
-    return float(xs[int(np.argmax(fs))])
+        return float(lo)
+    A = np.stack([np.ones(3), np.cos(xs), np.sin(xs)], axis=1)
+    c0, c1, c2 = np.linalg.solve(A, fs)
+    R = math.hypot(c1, c2)
+    phi = math.atan2(c2, c1)
+    cands: list[float] = []
+    if R > 1e-12 and abs(c0) <= R:
+        d = math.acos(-c0 / R)
+        for base in (phi + d, phi - d):
+            k0 = math.ceil((lo - base) / (2 * math.pi))
+            x = base + 2 * math.pi * k0
+            while x <= hi + 1e-12:
+                cands.append(x)
+                x += 2 * math.pi
+    cands = sorted(x for x in cands if lo <= x <= hi)
+    if cands:
+        return float(cands[0])
+    peaks = [lo, hi] + [
+        phi + 2 * math.pi * k for k in range(-3, 4) if lo <= phi + 2 * math.pi * k <= hi
+    ]
+    return float(max(peaks, key=lambda x: c0 + c1 * math.cos(x) + c2 * math.sin(x)))
 
 
 def _attr(support: object, name: str, required: tuple[str, ...]) -> float:
@@ -795,7 +826,7 @@ def _rest_arms(
     ``forearm_radius`` (less ``sink``).
     """
     b = profile.body
-    fk = _FK(b)
+    fk = _fk_for(b)
     rom = profile.range_of_motion
     for side in SIDES:
         q[f"shoulder_{side}_abduction"] = abduction
@@ -911,7 +942,11 @@ def posture_supine_on_bed(
     # the elbow height rises with flexion over +-90 deg about the trunk direction;
     # heights do not depend on the root's x, y or yaw
     _rest_arms(
-        profile, q, s, SUPINE_ELBOW_ABDUCTION, (theta - math.pi / 2.0, theta + math.pi / 2.0),
+        profile,
+        q,
+        s,
+        SUPINE_ELBOW_ABDUCTION,
+        (theta - math.pi / 2.0, theta + math.pi / 2.0),
         sink=SUPINE_ARM_SINK,
     )
     # place in the bed's axes: along the bed from the hinge, across from its centre line

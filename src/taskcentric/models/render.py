@@ -39,17 +39,33 @@ def default_view(scene) -> View:
     look = 0.5 * (head + base)
     look[2] = 0.75
     span = float(np.linalg.norm(head[:2] - base[:2]))
-    return View(tuple(look), max(2.6, 1.6 + 1.6 * span), 210.0, -32.0)
+    return View(tuple(look), max(2.0, 1.3 + 1.3 * span), 215.0, -28.0)
 
 
-def _add_arrow(scn: mujoco.MjvScene, start: NDArray, end: NDArray, width: float,
-               rgba: NDArray) -> None:
+def _add_arrow(
+    scn: mujoco.MjvScene, start: NDArray, end: NDArray, width: float, rgba: NDArray
+) -> None:
     if scn.ngeom >= scn.maxgeom:
         return
     g = scn.geoms[scn.ngeom]
-    mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3),
-                        np.eye(3).ravel(), rgba)
+    mujoco.mjv_initGeom(
+        g, mujoco.mjtGeom.mjGEOM_ARROW, np.zeros(3), np.zeros(3), np.eye(3).ravel(), rgba
+    )
     mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_ARROW, width, start, end)
+    scn.ngeom += 1
+
+
+def _add_sphere(scn: mujoco.MjvScene, center: NDArray, radius: float, rgba: NDArray) -> None:
+    if scn.ngeom >= scn.maxgeom:
+        return
+    mujoco.mjv_initGeom(
+        scn.geoms[scn.ngeom],
+        mujoco.mjtGeom.mjGEOM_SPHERE,
+        np.array([radius, 0, 0]),
+        np.asarray(center, dtype=float),
+        np.eye(3).ravel(),
+        rgba,
+    )
     scn.ngeom += 1
 
 
@@ -94,7 +110,8 @@ def render_scene(
         if goals_world is not None:
             for T in np.asarray(goals_world).reshape(-1, 4, 4):
                 tip = T[:3, 3]
-                _add_arrow(scn, tip - 0.12 * T[:3, 0], tip, 0.012, GOAL_RGBA)
+                _add_arrow(scn, tip - 0.09 * T[:3, 0], tip, 0.008, GOAL_RGBA)
+                _add_sphere(scn, tip, 0.009, GOAL_RGBA)
         img = renderer.render().copy()
     finally:
         renderer.close()

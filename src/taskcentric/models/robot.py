@@ -165,13 +165,29 @@ def _shape(d: dict, default_link: str, where: str, path: str) -> Shape:
     name = str(d.get("name", f"{default_link}_{kind}"))
     link = str(d.get("link", default_link))
     if kind == "box":
-        return Shape(name, link, kind, center=_vec(d["center"], 3, where + ".center", path),
-                     size=_vec(d["size"], 3, where + ".size", path))
+        return Shape(
+            name,
+            link,
+            kind,
+            center=_vec(d["center"], 3, where + ".center", path),
+            size=_vec(d["size"], 3, where + ".size", path),
+        )
     if kind == "sphere":
-        return Shape(name, link, kind, center=_vec(d.get("center", [0, 0, 0]), 3, where, path),
-                     radius=float(d["radius"]))
-    return Shape(name, link, kind, start=_vec(d["from"], 3, where + ".from", path),
-                 end=_vec(d["to"], 3, where + ".to", path), radius=float(d["radius"]))
+        return Shape(
+            name,
+            link,
+            kind,
+            center=_vec(d.get("center", [0, 0, 0]), 3, where, path),
+            radius=float(d["radius"]),
+        )
+    return Shape(
+        name,
+        link,
+        kind,
+        start=_vec(d["from"], 3, where + ".from", path),
+        end=_vec(d["to"], 3, where + ".to", path),
+        radius=float(d["radius"]),
+    )
 
 
 def load_robot(name_or_path: str = "pr2") -> RobotDesc:
@@ -214,9 +230,7 @@ def _load_robot_cached(name_or_path: str) -> RobotDesc:
     for side, ad in arms_d.items():
         if side not in ("left", "right"):
             raise ModelFileError(p, f"arms.{side}: arm names must be 'left' or 'right'")
-        joints = tuple(
-            _joint(j, f"arms.{side}.joints[{i}]", p) for i, j in enumerate(ad["joints"])
-        )
+        joints = tuple(_joint(j, f"arms.{side}.joints[{i}]", p) for i, j in enumerate(ad["joints"]))
         shapes = tuple(
             _shape(s, joints[-1].name, f"arms.{side}.collision[{i}]", p)
             for i, s in enumerate(ad.get("collision", []))
@@ -234,12 +248,15 @@ def _load_robot_cached(name_or_path: str) -> RobotDesc:
             postures=postures,
         )
     head = d.get("head", {})
-    head_joints = tuple(_joint(j, f"head.joints[{i}]", p) for i, j in enumerate(head.get("joints", [])))
+    head_joints = tuple(
+        _joint(j, f"head.joints[{i}]", p) for i, j in enumerate(head.get("joints", []))
+    )
     cam = head.get("camera", {})
     return RobotDesc(
         name=str(d.get("name", path.stem)),
-        footprint_to_base_link=_vec(base.get("footprint_to_base_link", [0, 0, 0]), 3,
-                                    "base.footprint_to_base_link", p),
+        footprint_to_base_link=_vec(
+            base.get("footprint_to_base_link", [0, 0, 0]), 3, "base.footprint_to_base_link", p
+        ),
         base_collision=tuple(
             _shape(s, "base_link", f"base.collision[{i}]", p)
             for i, s in enumerate(base.get("collision", []))
@@ -404,10 +421,22 @@ def add_robot(
         if inflate_m == 0:
             return s
         if s.type == "box":
-            return Shape(s.name, s.link, s.type, center=s.center,
-                         size=tuple(v + 2 * inflate_m for v in s.size))  # type: ignore[arg-type]
-        return Shape(s.name, s.link, s.type, center=s.center, start=s.start, end=s.end,
-                     radius=s.radius + inflate_m)
+            return Shape(
+                s.name,
+                s.link,
+                s.type,
+                center=s.center,
+                size=tuple(v + 2 * inflate_m for v in s.size),
+            )  # type: ignore[arg-type]
+        return Shape(
+            s.name,
+            s.link,
+            s.type,
+            center=s.center,
+            start=s.start,
+            end=s.end,
+            radius=s.radius + inflate_m,
+        )
 
     fp = parent.add_body()
     fp.name = f"{prefix}base_footprint"

@@ -26,7 +26,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric.errors import InvalidInputError, UnknownNameError
-from taskcentric.models import human, room as room_mod
+from taskcentric.models import human
+from taskcentric.models import room as room_mod
 from taskcentric.models.furniture import RAY_COLLISION_GROUP
 from taskcentric.models.robot import (
     ROBOT_PREFIX,
@@ -104,25 +105,33 @@ class Scene:
         if not 0.0 <= margin_m <= 0.3:
             raise InvalidInputError("margin_m", margin_m, "a safety margin in [0, 0.3] m")
         self.room = room if isinstance(room, room_mod.Room) else room_mod.load_room(room)
-        self.person = person if isinstance(person, human.PersonProfile) else human.load_person(
-            person)
+        self.person = (
+            person if isinstance(person, human.PersonProfile) else human.load_person(person)
+        )
         self.robot = robot if isinstance(robot, RobotDesc) else load_robot(robot)
         self.variant = variant
         self.margin_m = margin_m if variant == "optimization" else 0.0
 
         spec = mujoco.MjSpec()
         spec.modelname = f"taskcentric_{self.room.name}_{variant}"
-        spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY)
+        # Kinematics only; and the parent filter off: every robot body hangs from the
+        # world body through its base joints, which would otherwise hide its contacts
+        # with everything welded to the world (bed frame, wall). Which pairs count is
+        # decided by the collision bits instead (see _set_mode).
+        spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_GRAVITY) | int(
+            mujoco.mjtDisableBit.mjDSBL_FILTERPARENT
+        )
         _add_lights(spec)
         room_mod.add_room(spec, self.room, inflate_m=self.margin_m)
         human.add_person(spec, spec.worldbody, self.person, inflate=variant == "optimization")
         add_robot(spec, spec.worldbody, self.robot)
-        # The shoulder housing sits in the torso shell on the real robot.
+        # The shoulder housing (pan and lift links) sits in the torso shell on the
+        # real robot: those pairs are never contacts.
         for side in self.robot.arms:
-            lift = self.robot.arm(side).joints[1].name.removesuffix("_joint")
-            ex = spec.add_exclude()
-            ex.bodyname1 = f"{ROBOT_PREFIX}torso_lift_link"
-            ex.bodyname2 = f"{ROBOT_PREFIX}{lift}_link"
+            for joint in self.robot.arm(side).joints[:2]:
+                ex = spec.add_exclude()
+                ex.bodyname1 = f"{ROBOT_PREFIX}torso_lift_link"
+                ex.bodyname2 = f"{ROBOT_PREFIX}{joint.name.removesuffix('_joint')}_link"
         self.spec = spec
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -135,6 +144,13 @@ class Scene:
             for side in self.robot.arms
         }
         self.parameters = self._build_parameters()
+        # the arms' rest posture: the PR2 tuck when known, else the file's 'tucked'
+        self._rest = {
+            side: np.clip(TUCK[side], *self.robot.arm(side).limits("soft"))
+            if (self.robot.name == "pr2" and side in TUCK)
+            else self.robot.arm(side).posture("tucked")
+            for side in self.robot.arms
+        }
         self._values: dict[str, float] = {}
         self.active_arm = "left" if "left" in self.robot.arms else next(iter(self.robot.arms))
         self.configure({})
@@ -151,7 +167,11 @@ class Scene:
             params[name] = Parameter(name, "controllable", (lo, hi), 0.5 * (lo + hi))
         for name, ps in self.room.parameters.items():
             params[name] = Parameter(
-                name, ps.role, tuple(ps.bounds), float(ps.default), float(ps.sigma or 0.0),
+                name,
+                ps.role,
+                tuple(ps.bounds),
+                float(ps.default),
+                float(ps.sigma or 0.0),
                 tuple(ps.values or ()),
             )
         return params
@@ -165,8 +185,9 @@ class Scene:
         lo, hi = float(bounds[0]), float(bounds[1])
         if lo > hi:
             raise InvalidInputError(f"bounds of {name}", bounds, "lower <= upper")
-        self.parameters[name] = replace(p, bounds=(lo, hi), default=float(np.clip(p.default, lo,
-                                                                                     hi)))
+        self.parameters[name] = replace(
+            p, bounds=(lo, hi), default=float(np.clip(p.default, lo, hi))
+        )
 
     def _param(self, name: str) -> Parameter:
         if name not in self.parameters:
@@ -200,8 +221,7 @@ class Scene:
         qpos[self._qadr[f"{ROBOT_PREFIX}base_theta"]] = merged["base_theta"]
         qpos[self._qadr[f"{ROBOT_PREFIX}torso"]] = merged["torso"]
         for side, adr in self.arm_qpos_adr.items():
-            qpos[adr] = self.robot.arm(side).posture("tucked") if side not in TUCK else np.clip(
-                TUCK[side], *self.robot.arm(side).limits("soft"))
+            qpos[adr] = self._rest[side]
         for name, v in merged.items():
             if name in self._qadr:  # furniture joints named as parameters
                 qpos[self._qadr[name]] = v
@@ -254,8 +274,10 @@ class Scene:
         self.geom_names = names
         self._is_robot = np.array([n.startswith(ROBOT_PREFIX) for n in names])
         self._arm_of = np.array(
-            [next((s for s in ("left", "right") if n.startswith(f"{ROBOT_PREFIX}{s}_")), "")
-             for n in names]
+            [
+                next((s for s in ("left", "right") if n.startswith(f"{ROBOT_PREFIX}{s}_")), "")
+                for n in names
+            ]
         )
         collidable = m.geom_group == 1
         is_ray = m.geom_group == RAY_COLLISION_GROUP
@@ -263,9 +285,31 @@ class Scene:
         self._env_and_body = self._env | (collidable & self._is_robot & (self._arm_of == ""))
         self._collidable = collidable
         self._mode: str | None = None
+        self._pruned = False
+        # The farthest any point of an arm's collision shapes gets from its pan axis
+        # origin [m]: obstacles whose bounding sphere stays beyond it cannot be touched.
+        self._arm_reach = {}
+        for side in self.robot.arms:
+            arm = self.robot.arm(side)
+            chain = sum(float(np.linalg.norm(j.origin)) for j in arm.joints[1:])
+            extent = max(
+                (
+                    float(np.linalg.norm(sh.end)) + sh.radius
+                    if sh.type == "capsule"
+                    else float(np.linalg.norm(sh.center)) + sh.radius
+                    if sh.type == "sphere"
+                    else float(np.linalg.norm(np.abs(sh.center) + np.array(sh.size) / 2))
+                )
+                for sh in arm.collision
+            )
+            self._arm_reach[side] = chain + extent + 0.01
+        self._geom_rbound = m.geom_rbound.copy()
 
-    def _set_mode(self, mode: str) -> None:
-        if self._mode == mode:
+    def _set_mode(self, mode: str, keep: NDArray[np.bool_] | None = None) -> None:
+        """Collision bits for a query: ``robot`` (whole robot vs environment) or an arm
+        name (that arm vs everything else). ``keep`` masks out obstacles (False) that
+        the query cannot touch."""
+        if self._mode == mode and keep is None and not self._pruned:
             return
         m = self.model
         ct = np.zeros(m.ngeom, dtype=np.int32)
@@ -277,8 +321,18 @@ class Scene:
             moving = self._collidable & (self._arm_of == mode)
             ct[moving] = 1
             ca[(self._env_and_body | (self._collidable & self._is_robot)) & ~moving] = 1
+        if keep is not None:
+            ca &= keep
+        self._pruned = keep is not None
         m.geom_contype[:] = ct
         m.geom_conaffinity[:] = ca
+        # MuJoCo filters bodies by the OR of their geoms' bits before any geom pair
+        bct = np.zeros(m.nbody, dtype=np.int32)
+        bca = np.zeros(m.nbody, dtype=np.int32)
+        np.bitwise_or.at(bct, m.geom_bodyid, ct)
+        np.bitwise_or.at(bca, m.geom_bodyid, ca)
+        m.body_contype[:] = bct
+        m.body_conaffinity[:] = bca
         self._mode = mode
 
     def robot_in_collision(self) -> bool:
@@ -287,6 +341,34 @@ class Scene:
         mujoco.mj_collision(self.model, self.data)
         return bool(self.data.ncon > 0)
 
+    def _reachable_obstacles(self, side: str) -> NDArray[np.bool_]:
+        """Geoms whose bounding sphere comes within the arm's reach of its pan axis
+        origin in the current state (planes, with no bounding sphere, always)."""
+        first = self.robot.arm(side).joints[0].name.removesuffix("_joint")
+        centre = self.data.xpos[self.model.body(f"{ROBOT_PREFIX}{first}_link").id]
+        d = np.linalg.norm(self.data.geom_xpos - centre, axis=1)
+        rb = self._geom_rbound
+        return (rb <= 0) | (d - rb <= self._arm_reach[side])
+
+    def begin_arm_checks(self, side: str | None = None, qpos: FloatArray | None = None) -> None:
+        """Prepare :meth:`arm_hits` for one arm in the current state (or in ``qpos``, a
+        snapshot of a configured scene, which becomes the current state): the arm
+        against everything else, less the obstacles beyond its reach."""
+        side = side or self.active_arm
+        if qpos is not None:
+            self.data.qpos[:] = qpos
+            mujoco.mj_kinematics(self.model, self.data)
+        self._set_mode(side, self._reachable_obstacles(side))
+        self._check_adr = self.arm_qpos_adr[side]
+
+    def arm_hits(self, q: FloatArray) -> bool:
+        """Whether the prepared arm at joint values ``q`` ``(7,)`` touches anything."""
+        d = self.data
+        d.qpos[self._check_adr] = q
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_collision(self.model, d)
+        return bool(d.ncon > 0)
+
     def arm_collides(self, q: FloatArray, side: str | None = None) -> NDArray[np.bool_]:
         """For arm configurations ``q`` ``(n, 7)``: does the arm touch anything? ``(n,)``.
 
@@ -294,26 +376,23 @@ class Scene:
         """
         side = side or self.active_arm
         q = np.atleast_2d(np.asarray(q, dtype=float))
-        self._set_mode(side)
-        m, d = self.model, self.data
         adr = self.arm_qpos_adr[side]
-        saved = d.qpos[adr].copy()
-        out = np.zeros(q.shape[0], dtype=bool)
-        for i, row in enumerate(q):
-            d.qpos[adr] = row
-            mujoco.mj_kinematics(m, d)
-            mujoco.mj_collision(m, d)
-            out[i] = d.ncon > 0
-        d.qpos[adr] = saved
-        mujoco.mj_kinematics(m, d)
+        saved = self.data.qpos[adr].copy()
+        self.begin_arm_checks(side)
+        out = np.array([self.arm_hits(row) for row in q], dtype=bool)
+        self.data.qpos[adr] = saved
+        mujoco.mj_kinematics(self.model, self.data)
         return out
 
     def contacts(self) -> list[tuple[str, str, float]]:
         """Geom pairs in contact after the last collision call, with distances [m]."""
         d = self.data
         return [
-            (self.geom_names[d.contact[i].geom1], self.geom_names[d.contact[i].geom2],
-             float(d.contact[i].dist))
+            (
+                self.geom_names[d.contact[i].geom1],
+                self.geom_names[d.contact[i].geom2],
+                float(d.contact[i].dist),
+            )
             for i in range(d.ncon)
         ]
 

@@ -62,12 +62,21 @@ _KNEE = np.array([[-1, 0, 0], [0, 0, 1], [0, 1, 0]], dtype=float)  # x=-x, y=+z,
 _FOOT = _HEADLIKE  # x toward the toes (+z), y=+y (left), z=-x (toward the head)
 
 SUPINE_AXES: dict[str, NDArray[np.float64]] = {
-    "head": _HEADLIKE, "mouth": _HEADLIKE, "forehead": _HEADLIKE, "chest": _HEADLIKE,
-    "eye_left": _HEADLIKE, "eye_right": _HEADLIKE,
-    **{f"{seg}_{side}": _LIMB for seg in ("upper_arm", "forearm", "hand", "thigh", "shin")
-       for side in ("left", "right")},
-    "knee_left": _KNEE, "knee_right": _KNEE,
-    "foot_left": _FOOT, "foot_right": _FOOT,
+    "head": _HEADLIKE,
+    "mouth": _HEADLIKE,
+    "forehead": _HEADLIKE,
+    "chest": _HEADLIKE,
+    "eye_left": _HEADLIKE,
+    "eye_right": _HEADLIKE,
+    **{
+        f"{seg}_{side}": _LIMB
+        for seg in ("upper_arm", "forearm", "hand", "thigh", "shin")
+        for side in ("left", "right")
+    },
+    "knee_left": _KNEE,
+    "knee_right": _KNEE,
+    "foot_left": _FOOT,
+    "foot_right": _FOOT,
 }
 
 THIGH_TILT = float(np.arctan2(0.11044, 0.41218))
@@ -187,48 +196,66 @@ def parse_task(d: object, src: str = "<task>") -> TaskSpec:
     for i, gd in enumerate(goals_d):
         where = f"goals[{i}]"
         if not isinstance(gd, dict):
-            raise InvalidInputError(where, gd, "a mapping with frame, position, quaternion_xyzw",
-                                    source=src)
+            raise InvalidInputError(
+                where, gd, "a mapping with frame, position, quaternion_xyzw", source=src
+            )
         frame = gd.get("frame")
         if frame not in FRAMES:
             raise InvalidInputError(f"{where}.frame", frame, source=src, choices=FRAMES)
         pos = np.array(_num_list(gd.get("position"), 3, f"{where}.position", src))
-        quat = np.array(_num_list(gd.get("quaternion_xyzw", [0, 0, 0, 1]), 4,
-                                  f"{where}.quaternion_xyzw", src))
+        quat = np.array(
+            _num_list(gd.get("quaternion_xyzw", [0, 0, 0, 1]), 4, f"{where}.quaternion_xyzw", src)
+        )
         norm = np.linalg.norm(quat)
         if not 0.9 < norm < 1.1:
-            raise InvalidInputError(f"{where}.quaternion_xyzw", gd.get("quaternion_xyzw"),
-                                    "a unit quaternion (x, y, z, w)", source=src)
+            raise InvalidInputError(
+                f"{where}.quaternion_xyzw",
+                gd.get("quaternion_xyzw"),
+                "a unit quaternion (x, y, z, w)",
+                source=src,
+            )
         conv = gd.get("convention", "taskcentric")
         if conv not in CONVENTIONS:
             raise InvalidInputError(f"{where}.convention", conv, source=src, choices=CONVENTIONS)
         R = ours_R_original(frame, conv)
         pos = R @ pos
         rot = R @ quat_xyzw_to_matrix(quat / norm)
-        goals.append(TaskGoal(frame, tuple(float(x) for x in pos),
-                              tuple(float(x) for x in matrix_to_quat_xyzw(rot))))
+        goals.append(
+            TaskGoal(
+                frame,
+                tuple(float(x) for x in pos),
+                tuple(float(x) for x in matrix_to_quat_xyzw(rot)),
+            )
+        )
     weights = d.get("weights")
     if weights is None:
         w = tuple(1.0 / len(goals) for _ in goals)
     else:
         wl = _num_list(weights, len(goals), "weights", src)
         if min(wl) < 0 or sum(wl) <= 0:
-            raise InvalidInputError("weights", weights, "non-negative numbers, not all zero",
-                                    source=src)
+            raise InvalidInputError(
+                "weights", weights, "non-negative numbers, not all zero", source=src
+            )
         w = tuple(x / sum(wl) for x in wl)
     constraints: dict[str, dict[str, tuple[float, float]]] = {}
     for pname, cd in (d.get("constraints") or {}).items():
         if not isinstance(cd, dict) or not ({"bounds", "bounds_deg"} & set(cd)):
-            raise InvalidInputError(f"constraints.{pname}", cd,
-                                    "a mapping with 'bounds' [lo, hi] or 'bounds_deg'", source=src)
+            raise InvalidInputError(
+                f"constraints.{pname}",
+                cd,
+                "a mapping with 'bounds' [lo, hi] or 'bounds_deg'",
+                source=src,
+            )
         if "bounds_deg" in cd:
-            lo, hi = np.radians(_num_list(cd["bounds_deg"], 2, f"constraints.{pname}.bounds_deg",
-                                          src))
+            lo, hi = np.radians(
+                _num_list(cd["bounds_deg"], 2, f"constraints.{pname}.bounds_deg", src)
+            )
         else:
             lo, hi = _num_list(cd["bounds"], 2, f"constraints.{pname}.bounds", src)
         if lo > hi:
-            raise InvalidInputError(f"constraints.{pname}", cd, "lower bound <= upper bound",
-                                    source=src)
+            raise InvalidInputError(
+                f"constraints.{pname}", cd, "lower bound <= upper bound", source=src
+            )
         constraints[str(pname)] = {"bounds": (float(lo), float(hi))}
     return TaskSpec(
         name=str(d["name"]),

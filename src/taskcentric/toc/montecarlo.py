@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 
 from taskcentric.errors import InvalidInputError
 from taskcentric.models.scene import Scene
-from taskcentric.toc.scoring import TocScorer
 from taskcentric.tasks.spec import TaskSpec
+from taskcentric.toc.scoring import TocScorer
 
 
 @dataclass(frozen=True)
@@ -33,8 +33,12 @@ class MonteCarloResult:
     accuracy: NDArray[np.float64]  # per trial
 
     def summary(self) -> dict[str, float | int]:
-        return {"success_rate": self.success_rate, "accuracy_mean": self.accuracy_mean,
-                "accuracy_std": self.accuracy_std, "trials": self.trials}
+        return {
+            "success_rate": self.success_rate,
+            "accuracy_mean": self.accuracy_mean,
+            "accuracy_std": self.accuracy_std,
+            "trials": self.trials,
+        }
 
 
 def monte_carlo(
@@ -88,5 +92,11 @@ def monte_carlo(
         success[t] = reached.all()
         if progress:
             progress(t + 1)
-    return MonteCarloResult(float(success.mean()), float(accuracy.mean()),
-                            float(accuracy.std()), trials, success, accuracy)
+    return MonteCarloResult(
+        float(success.mean()),
+        float(accuracy.mean()),
+        float(accuracy.std()),
+        trials,
+        success,
+        accuracy,
+    )

@@ -34,8 +34,10 @@ def config_to_json(c: Mapping[str, float]) -> dict[str, Any]:
         "bed": None,
     }
     if "bed/height" in c or "bed/head_rest" in c:
-        out["bed"] = {"height": c.get("bed/height", 0.0),
-                      "head_rest_deg": math.degrees(c.get("bed/head_rest", 0.0))}
+        out["bed"] = {
+            "height": c.get("bed/height", 0.0),
+            "head_rest_deg": math.degrees(c.get("bed/head_rest", 0.0)),
+        }
     other = {k: v for k, v in c.items() if "/" in k and k not in FURNITURE_KEYS}
     if other:
         out["furniture"] = other
@@ -45,16 +47,23 @@ def config_to_json(c: Mapping[str, float]) -> dict[str, Any]:
 def config_from_json(d: Mapping[str, Any], where: str = "configs[]") -> dict[str, float]:
     """Back to scene parameter values."""
     try:
-        c = {"base_x": float(d["base"]["x"]), "base_y": float(d["base"]["y"]),
-             "base_theta": float(d["base"]["theta"]), "torso": float(d["torso"])}
+        c = {
+            "base_x": float(d["base"]["x"]),
+            "base_y": float(d["base"]["y"]),
+            "base_theta": float(d["base"]["theta"]),
+            "torso": float(d["torso"]),
+        }
         if d.get("bed"):
             c["bed/height"] = float(d["bed"]["height"])
             c["bed/head_rest"] = math.radians(float(d["bed"]["head_rest_deg"]))
         for k, v in (d.get("furniture") or {}).items():
             c[str(k)] = float(v)
     except (KeyError, TypeError, ValueError) as e:
-        raise InvalidInputError(where, dict(d), f"a configuration with base x/y/theta and torso "
-                                f"({type(e).__name__}: {e})") from None
+        raise InvalidInputError(
+            where,
+            dict(d),
+            f"a configuration with base x/y/theta and torso ({type(e).__name__}: {e})",
+        ) from None
     return c
 
 
@@ -67,8 +76,9 @@ def write_result(path: Path, result: Mapping[str, Any]) -> None:
 def read_result(path: str | Path) -> dict[str, Any]:
     p = Path(path)
     if not p.is_file():
-        raise ModelFileError(str(p), "no such result file (write one with 'taskcentric toc "
-                             "optimize ... --out DIR')")
+        raise ModelFileError(
+            str(p), "no such result file (write one with 'taskcentric toc optimize ... --out DIR')"
+        )
     try:
         d = json.loads(p.read_text())
     except json.JSONDecodeError as e:

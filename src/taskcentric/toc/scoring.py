@@ -98,8 +98,8 @@ class TocScorer:
         for k in unc:
             if k not in scene.parameters or scene.parameters[k].role != "uncontrollable":
                 raise InvalidInputError(
-                    "uncontrollable parameter", k,
-                    choices=scene.parameter_names("uncontrollable"))
+                    "uncontrollable parameter", k, choices=scene.parameter_names("uncontrollable")
+                )
         self.uncontrollable = unc
         free = [p for p in scene.parameters.values() if p.role == "free"]
         grids = [p.values or (p.default,) for p in free]
@@ -133,8 +133,7 @@ class TocScorer:
                 reached |= res.reached
                 manip = np.maximum(manip, res.jlwki)
                 shoulder = self.scene.shoulder_world()
-                excess = np.maximum(
-                    np.linalg.norm(goals[:, :3, 3] - shoulder, axis=1) - 0.5, 0.0)
+                excess = np.maximum(np.linalg.norm(goals[:, :3, 3] - shoulder, axis=1) - 0.5, 0.0)
                 h, st = -0.5 * float(np.mean(np.minimum(excess, 1.0))) - 0.01, "unreached"
             if h > best_h:
                 best_h, status = h, st
@@ -181,6 +180,9 @@ def config_values(x: FloatArray, names: Sequence[str]) -> dict[str, float]:
 
 def controllable_names(scene: Scene) -> list[str]:
     """The parameters of one configuration: robot first, then controllable furniture."""
-    furn = [n for n, p in scene.parameters.items()
-            if p.role == "controllable" and n not in ROBOT_PARAMETERS]
+    furn = [
+        n
+        for n, p in scene.parameters.items()
+        if p.role == "controllable" and n not in ROBOT_PARAMETERS
+    ]
     return list(ROBOT_PARAMETERS) + furn

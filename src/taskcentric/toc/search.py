@@ -52,8 +52,9 @@ class SearchSettings:
         if budget == "paper":
             return SearchSettings()
         if budget == "quick":
-            return SearchSettings(popsize=16, maxiter=25, tolfun=1e-3, restarts=0,
-                                  max_evaluations=2_000, cmean=0.5)
+            return SearchSettings(
+                popsize=16, maxiter=25, tolfun=1e-3, restarts=0, max_evaluations=2_000, cmean=0.5
+            )
         raise InvalidInputError("--budget", budget, choices=("quick", "paper"))
 
 
@@ -126,9 +127,11 @@ class TocSearch:
             lo[i], hi[i] = max(lo[i], a), min(hi[i], b)
             if lo[i] > hi[i]:
                 raise InvalidInputError(
-                    f"bounds of {name}", (a, b),
+                    f"bounds of {name}",
+                    (a, b),
                     f"a range overlapping the room's [{self.scene.parameters[name].bounds[0]}, "
-                    f"{self.scene.parameters[name].bounds[1]}]")
+                    f"{self.scene.parameters[name].bounds[1]}]",
+                )
         self.lower, self.upper = lo, hi
         self.evaluations = 0
 
@@ -157,7 +160,7 @@ class TocSearch:
     def decode(self, x: Sequence[float]) -> list[dict[str, float]]:
         d = len(self.names)
         x = np.asarray(x, dtype=float)
-        return [dict(zip(self.names, x[k * d:(k + 1) * d].tolist())) for k in range(len(x) // d)]
+        return [dict(zip(self.names, x[k * d : (k + 1) * d].tolist())) for k in range(len(x) // d)]
 
     # ----------------------------------------------------------------- one run
     def run(self, x0: FloatArray, label: str) -> tuple[RunReport, SetScore]:
@@ -174,25 +177,30 @@ class TocSearch:
         seed = self.seed * 1000 + sum(ord(c) for c in label)
         for attempt in range(self.settings.restarts + 1):
             opts = cma.CMAOptions()
-            opts.set({
-                "popsize": popsize,
-                "maxiter": self.settings.maxiter,
-                "tolfun": self.settings.tolfun,
-                "tolfunhist": self.settings.tolfunhist,
-                "tolx": self.settings.tolx,
-                "tolstagnation": self.settings.tolstagnation,
-                "maxstd": self.settings.maxstd,
-                "CMA_cmean": self.settings.cmean,
-                "CMA_stds": self._stds(n_configs).tolist(),
-                "bounds": [np.where(fixed, lower - 1e-9, lower).tolist(),
-                           np.where(fixed, upper + 1e-9, upper).tolist()],
-                "seed": seed + attempt,
-                "verbose": -9,
-                "verb_log": 0,
-                "verb_disp": 0,
-                "maxfevals": max(1, self.settings.max_evaluations - (self.evaluations
-                                                                     - evals_start)),
-            })
+            opts.set(
+                {
+                    "popsize": popsize,
+                    "maxiter": self.settings.maxiter,
+                    "tolfun": self.settings.tolfun,
+                    "tolfunhist": self.settings.tolfunhist,
+                    "tolx": self.settings.tolx,
+                    "tolstagnation": self.settings.tolstagnation,
+                    "maxstd": self.settings.maxstd,
+                    "CMA_cmean": self.settings.cmean,
+                    "CMA_stds": self._stds(n_configs).tolist(),
+                    "bounds": [
+                        np.where(fixed, lower - 1e-9, lower).tolist(),
+                        np.where(fixed, upper + 1e-9, upper).tolist(),
+                    ],
+                    "seed": seed + attempt,
+                    "verbose": -9,
+                    "verb_log": 0,
+                    "verb_disp": 0,
+                    "maxfevals": max(
+                        1, self.settings.max_evaluations - (self.evaluations - evals_start)
+                    ),
+                }
+            )
             es = cma.CMAEvolutionStrategy(np.asarray(x0, dtype=float).tolist(), 1.0, opts)
             while not es.stop():
                 X = es.ask()
@@ -210,15 +218,23 @@ class TocSearch:
                     self.progress(self.evaluations, label)
             stop = dict(es.stop())
             if CONVERGED & set(stop) or self.evaluations - evals_start >= (
-                    self.settings.max_evaluations):
+                self.settings.max_evaluations
+            ):
                 break
             popsize *= 2
         assert best is not None
         score, x, sc = best
-        report = RunReport(label, n_configs, score, sc.reachability, sc.manipulability,
-                           iterations, self.evaluations - evals_start,
-                           {k: (v if isinstance(v, (int, float, str)) else str(v))
-                            for k, v in stop.items()}, x.tolist())
+        report = RunReport(
+            label,
+            n_configs,
+            score,
+            sc.reachability,
+            sc.manipulability,
+            iterations,
+            self.evaluations - evals_start,
+            {k: (v if isinstance(v, (int, float, str)) else str(v)) for k, v in stop.items()},
+            x.tolist(),
+        )
         return report, sc
 
     # ----------------------------------------------------------------- the search
@@ -245,15 +261,29 @@ class TocSearch:
         singles = [c for c in candidates if len(c[1]) == 1]
         best_single = max(singles, key=lambda c: c[0].score)[0].score if singles else -math.inf
         if len(best_cfg) == 2:
-            reason = (f"two configurations: together they score {best_sc.score:.4f} "
-                      f"(reach {best_sc.reachability:.3f}) against {best_single:.4f} for the "
-                      f"best single configuration")
+            reason = (
+                f"two configurations: together they score {best_sc.score:.4f} "
+                f"(reach {best_sc.reachability:.3f}) against {best_single:.4f} for the "
+                f"best single configuration"
+            )
         else:
-            pair_score = next((c[0].subset_scores.get((0, 1)) for c in candidates
-                               if c[0].subset_scores.get((0, 1)) is not None), None)
-            reason = (f"one configuration: it scores {best_sc.score:.4f} (reach "
-                      f"{best_sc.reachability:.3f})" + (
-                          f"; the best pair together scored {pair_score:.4f}, not more"
-                          if pair_score is not None else ""))
-        return SearchResult(best_cfg, best_sc, runs, self.evaluations,
-                            time.perf_counter() - t0, reason, self.names)
+            pair_score = next(
+                (
+                    c[0].subset_scores.get((0, 1))
+                    for c in candidates
+                    if c[0].subset_scores.get((0, 1)) is not None
+                ),
+                None,
+            )
+            reason = (
+                f"one configuration: it scores {best_sc.score:.4f} (reach "
+                f"{best_sc.reachability:.3f})"
+                + (
+                    f"; the best pair together scored {pair_score:.4f}, not more"
+                    if pair_score is not None
+                    else ""
+                )
+            )
+        return SearchResult(
+            best_cfg, best_sc, runs, self.evaluations, time.perf_counter() - t0, reason, self.names
+        )

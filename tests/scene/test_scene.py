@@ -1,0 +1,137 @@
+"""The composed scene: variants, parameter map, collision modes."""
+
+import numpy as np
+import pytest
+
+from taskcentric.errors import InvalidInputError, UnknownNameError
+from taskcentric.models.scene import Scene
+from taskcentric.spatial import invert_transform, make_transform
+from taskcentric.tasks import load_task
+
+
+@pytest.fixture(scope="module")
+def exact():
+    return Scene("bed", variant="exact")
+
+
+@pytest.fixture(scope="module")
+def inflated():
+    return Scene("bed", variant="optimization")
+
+
+def _geom_size(scene, name):
+    return scene.model.geom_size[scene.model.geom(name).id].copy()
+
+
+def test_variants_differ_by_the_safety_margins(exact, inflated):
+    head_exact = _geom_size(exact, "person/head")[0]
+    head_opt = _geom_size(inflated, "person/head")[0]
+    assert head_opt == pytest.approx(1.3 * head_exact)
+    bed = [
+        exact.geom_names[i]
+        for i in range(exact.model.ngeom)
+        if exact.geom_names[i].startswith("bed/") and exact.model.geom_type[i] == 6
+    ]
+    name = bed[0]
+    np.testing.assert_allclose(_geom_size(inflated, name), _geom_size(exact, name) + 0.03)
+    # the robot itself is not inflated
+    np.testing.assert_allclose(_geom_size(inflated, "robot/base"), _geom_size(exact, "robot/base"))
+
+
+def test_parameter_map(exact):
+    p = exact.parameters
+    assert p["base_x"].role == "controllable" and p["base_x"].bounds == (0.3, 3.0)
+    assert p["torso"].bounds == (0.0115, 0.3)  # room bound clipped to the soft limit
+    assert p["bed/head_rest"].role == "controllable"
+    assert p["bed/head_rest"].bounds[1] == pytest.approx(np.radians(75))
+    assert p["person/offset_y"].role == "uncontrollable" and p["person/offset_y"].sigma == 0.05
+    assert p["person/neck_rotation"].role == "free"
+    with pytest.raises(UnknownNameError, match="bed/head_rest"):
+        exact.configure({"bed/headrest": 0.3})
+    with pytest.raises(InvalidInputError, match="variant"):
+        Scene("bed", variant="fast")
+
+
+def test_wheelchair_has_free_neck_rotation():
+    s = Scene("wheelchair", variant="exact")
+    vals = s.parameters["person/neck_rotation"].values
+    np.testing.assert_allclose(vals, np.radians([-45, 0, 45]))
+    yaws = []
+    for deg in (45, 0, -45):
+        s.configure({"person/neck_rotation": np.radians(deg)})
+        x = s.world_T_frame("head")[:3, 0]  # gaze direction
+        yaws.append(np.degrees(np.arctan2(x[1], x[0])))
+    # the face turns left, then right, by about the neck rotation (the neck axis is
+    # not quite vertical, so the gaze's heading turns by a little more or less)
+    assert yaws[0] > yaws[1] + 35 and yaws[2] < yaws[1] - 35
+
+
+def test_goals_follow_the_head_rest(exact):
+    task = load_task("wiping_mouth")
+    exact.configure({"bed/head_rest": 0.0, "bed/height": 0.0})
+    flat = exact.goals_world(task)[:, 2, 3].mean()
+    exact.configure({"bed/head_rest": np.radians(60)})
+    raised = exact.goals_world(task)[:, 2, 3].mean()
+    exact.configure({"bed/head_rest": np.radians(60), "bed/height": 0.2})
+    higher = exact.goals_world(task)[:, 2, 3].mean()
+    assert raised > flat + 0.15
+    assert higher == pytest.approx(raised + 0.2, abs=1e-6)
+
+
+def _ik_to_world(scene, T_world):
+    from taskcentric.reach import ReachEvaluator
+
+    ev = ReachEvaluator(scene, "left", check_collisions=False)
+    base_T = invert_transform(scene.world_T_base()) @ T_world
+    return ev.solver.solve(base_T[None], scene.values["torso"]).q
+
+
+def test_arm_collision_is_detected_and_only_arm_pairs_count(exact):
+    exact.configure(
+        {
+            "base_x": 0.9,
+            "base_y": -0.85,
+            "base_theta": np.pi / 2,
+            "torso": 0.2,
+            "bed/head_rest": 0.0,
+            "bed/height": 0.0,
+        }
+    )
+    assert not exact.robot_in_collision()
+    chest = exact.world_T_frame("chest")[:3, 3]
+    down = np.array([[0, 1, 0], [0, 0, -1], [-1, 0, 0]], float)  # tool x pointing down
+    inside = make_transform(chest + [0, -0.1, -0.03], down)  # into the chest
+    above = make_transform(chest + [0, -0.25, 0.2], down)  # beside and above the body
+    q_in = _ik_to_world(exact, inside)
+    q_up = _ik_to_world(exact, above)
+    assert len(q_in) and len(q_up)
+    assert exact.arm_collides(q_in).all()
+    assert not exact.arm_collides(q_up).any()
+    # the person's arms press into the mattress: that contact is never reported
+    exact.arm_collides(q_up[:1])
+    assert all(
+        a.startswith("robot/left_") or b.startswith("robot/left_") for a, b, _ in exact.contacts()
+    )
+
+
+def test_base_on_the_bed_collides(exact):
+    exact.configure({"base_x": 1.0, "base_y": 0.0, "base_theta": 0.0})
+    assert exact.robot_in_collision()
+    exact.configure({"base_x": 1.0, "base_y": -1.2, "base_theta": 0.0})
+    assert not exact.robot_in_collision()
+    # bed half width 0.4915, base half width 0.334: touching below |y| = 0.8255
+    exact.configure({"base_x": 1.0, "base_y": -0.80, "base_theta": 0.0})
+    assert exact.robot_in_collision()
+    exact.configure({"base_x": 1.0, "base_y": -0.85, "base_theta": 0.0})
+    assert not exact.robot_in_collision()
+
+
+def test_wall_blocks_a_base_behind_the_bed(exact):
+    # behind the headboard, 0.2 m from the wall face: the 0.334 m half-width base hits it
+    exact.configure({"base_x": 0.11, "base_y": 1.2, "base_theta": 0.0})
+    hit = exact.robot_in_collision()
+    names = {n for c in exact.contacts() for n in c[:2]}
+    assert hit and any(n.startswith("wall/") for n in names)
+    no_wall = Scene("bed_no_wall", variant="exact")
+    no_wall.configure({"base_x": 0.11, "base_y": 1.2, "base_theta": 0.0})
+    assert not no_wall.robot_in_collision()
