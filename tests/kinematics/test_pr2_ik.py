@@ -295,3 +295,54 @@ def test_goals_beyond_reach_are_rejected_early():
     res = solver.solve(far, 0.0)
     assert res.n_goals == 2
     assert 0 not in res.goal_index and 1 in res.goal_index
+
+
+@pytest.mark.parametrize("arm", ["left", "right"])
+def test_roll_sweep_returns_exactly_ikfasts_solutions(arm):
+    """sweep='roll' solves ikfast's parameterization in closed form: at the same roll
+    values, the same solution set (count and values), goal for goal."""
+    from taskcentric.kinematics.pr2_analytic import solve_roll_branches
+    from taskcentric.kinematics.pr2_limits import PR2_SOFT_LIMITS
+
+    lo, hi = PR2_SOFT_LIMITS[arm]
+    rng = np.random.default_rng(21)
+    q = rng.uniform(np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi),
+                    (150, 7))
+    t = rng.uniform(0.0, 0.33, 150)
+    T = pr2_arm_fk(arm, t, q)
+    rolls = np.array([-0.5, 0.4, 1.3, 2.9, 3.6]) * (1 if arm == "left" else -1)
+    Q, V = solve_roll_branches(arm, T, t, rolls)
+    n_ours = n_ref = 0
+    for i in range(150):
+        for j, r in enumerate(rolls):
+            ours = Q[i, j][V[i, j]]
+            ref = ikfast_raw(arm, T[i], t[i], r)
+            n_ours += len(ours)
+            n_ref += len(ref)
+            for row in ref:
+                d = np.abs(wrap_angle(ours - row)).max(axis=1)
+                assert d.min() < 1e-6
+            Tq = pr2_arm_fk(arm, t[i], ours)
+            assert np.abs(Tq - T[i]).max() < 1e-9 if len(ours) else True
+    assert n_ours == n_ref > 0
+
+
+def test_default_solver_sweeps_roll_and_agrees_with_the_ikfast_backend():
+    from taskcentric.kinematics.solvers import make_solver
+    from taskcentric.models.robot import ArmKinematics, load_robot
+
+    kin = ArmKinematics(load_robot("pr2"), "left")
+    ours, ref = make_solver("pr2_analytic", kin), make_solver("ikfast", kin)
+    assert ours.sweep == "roll"
+    lo, hi = kin.arm.limits("soft")
+    rng = np.random.default_rng(5)
+    q = rng.uniform(np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi),
+                    (200, 7))
+    T = pr2_arm_fk("left", 0.2, q)
+    a, b = ours.solve(T, 0.2), ref.solve(T, 0.2)
+    assert a.q.shape == b.q.shape
+    for g in range(200):
+        qa, qb = a.for_goal(g), b.for_goal(g)
+        assert len(qa) == len(qb)
+        for row in qb:
+            assert np.abs(wrap_angle(qa - row)).max(axis=1).min() < 1e-6
