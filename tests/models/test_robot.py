@@ -151,7 +151,7 @@ def test_limits_and_collision_shapes():
     base = next(s for s in robot.base_collision if s.name == "base")
     assert base.size[:2] == (0.668, 0.668)
     names = {s.name for s in robot.arm("right").collision}
-    assert {"upper_arm", "forearm", "gripper"} <= names
+    assert {"upper_arm", "forearm", "palm", "fingers"} <= names
 
 
 def test_robot_file_errors(tmp_path):

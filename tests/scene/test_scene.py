@@ -34,8 +34,14 @@ def test_variants_differ_by_the_safety_margins(exact, inflated):
     ]
     name = bed[0]
     np.testing.assert_allclose(_geom_size(inflated, name), _geom_size(exact, name) + 0.03)
-    # the robot itself is not inflated
-    np.testing.assert_allclose(_geom_size(inflated, "robot/base"), _geom_size(exact, "robot/base"))
+    # the robot's arms are not inflated; its base grows horizontally by 1 sigma of the
+    # room's base error (1 cm, 5 deg on a 0.334 m half width: 3.1 cm)
+    np.testing.assert_allclose(_geom_size(inflated, "robot/left_forearm"),
+                               _geom_size(exact, "robot/left_forearm"))
+    grow = _geom_size(inflated, "robot/base") - _geom_size(exact, "robot/base")
+    expected = np.hypot(0.01, 0.334 * np.radians(5))
+    np.testing.assert_allclose(grow, [expected, expected, 0.0], atol=1e-3)
+    assert Scene("bed", variant="optimization", base_margin_m=0.0).base_margin_m == 0.0
 
 
 def test_parameter_map(exact):

@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
@@ -747,6 +747,22 @@ class _FK:
         }
         self._site = {m.site(i).name[len("person/") :]: i for i in range(m.nsite)}
 
+    def load(self, q: Mapping[str, float]) -> None:
+        """Set a whole posture (then :meth:`set` joints and read :meth:`heights`)."""
+        qpos = self.data.qpos
+        qpos[:] = 0.0
+        for k, v in q.items():
+            qpos[self._adr[k]] = v
+
+    def set(self, joint: str, value: float) -> None:
+        self.data.qpos[self._adr[joint]] = value
+
+    def heights(self, names: Sequence[str]) -> list[float]:
+        """Heights [m] of sites after forward kinematics of the loaded posture."""
+        mujoco.mj_kinematics(self.model, self.data)
+        xpos = self.data.site_xpos
+        return [float(xpos[self._site[n], 2]) for n in names]
+
     def site(self, q: Mapping[str, float], name: str) -> NDArray[np.float64]:
         qpos = self.data.qpos
         qpos[:] = 0.0
@@ -761,38 +777,51 @@ def _fk_for(body: BodyDimensions) -> _FK:
     return _FK(body)
 
 
-def _first_root(f: Callable[[float], float], lo: float, hi: float) -> float:
-    """Smallest x in [lo, hi] with f(x) = 0 for f rising through 0; lo if f(lo) >= 0.
+def _fit_sinusoid(xs: Sequence[float], fs: Sequence[float]) -> tuple[float, float, float]:
+    """``(c0, c1, c2)`` with ``c0 + c1 cos x + c2 sin x = f`` at three samples (Cramer)."""
+    rows = [(1.0, math.cos(x), math.sin(x)) for x in xs]
 
-    ``f`` must be a sinusoid ``c0 + c1 cos x + c2 sin x``, as is any coordinate of
-    a point moved by one hinge angle: three evaluations fit it and the roots follow
-    in closed form. With no crossing the x of the largest f in [lo, hi] is returned.
+    def det(m: Sequence[Sequence[float]]) -> float:
+        return (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]))
+
+    D = det(rows)
+    out = []
+    for col in range(3):
+        m = [list(r) for r in rows]
+        for i in range(3):
+            m[i][col] = fs[i]
+        out.append(det(m) / D)
+    return out[0], out[1], out[2]
+
+
+def _first_root_fitted(xs: Sequence[float], fs: Sequence[float]) -> float:
+    """Smallest x in [xs[0], xs[2]] where the sinusoid ``c0 + c1 cos x + c2 sin x``
+    through the three samples ``(xs, fs)`` rises through 0; ``xs[0]`` if it starts
+    at or above 0. Any coordinate of a point moved by one hinge angle is such a
+    sinusoid, so three evaluations determine it and the roots follow in closed
+    form. With no crossing the x of the largest value in the interval is returned.
     """
-    xs = np.array([lo, 0.5 * (lo + hi), hi])
-    if hi - lo < 1e-9:
-        return float(lo)
-    fs = np.array([f(float(x)) for x in xs])
-    if fs[0] >= 0.0:
-        return float(lo)
-    A = np.stack([np.ones(3), np.cos(xs), np.sin(xs)], axis=1)
-    c0, c1, c2 = np.linalg.solve(A, fs)
+    lo, hi = float(xs[0]), float(xs[2])
+    if hi - lo < 1e-9 or fs[0] >= 0.0:
+        return lo
+    c0, c1, c2 = _fit_sinusoid(xs, fs)
     R = math.hypot(c1, c2)
     phi = math.atan2(c2, c1)
     cands: list[float] = []
     if R > 1e-12 and abs(c0) <= R:
         d = math.acos(-c0 / R)
         for base in (phi + d, phi - d):
-            k0 = math.ceil((lo - base) / (2 * math.pi))
-            x = base + 2 * math.pi * k0
+            x = base + 2 * math.pi * math.ceil((lo - base) / (2 * math.pi))
             while x <= hi + 1e-12:
                 cands.append(x)
                 x += 2 * math.pi
     cands = sorted(x for x in cands if lo <= x <= hi)
     if cands:
         return float(cands[0])
-    peaks = [lo, hi] + [
-        phi + 2 * math.pi * k for k in range(-3, 4) if lo <= phi + 2 * math.pi * k <= hi
-    ]
+    peaks = [lo, hi] + [phi + 2 * math.pi * k for k in range(-3, 4)
+                        if lo <= phi + 2 * math.pi * k <= hi]
     return float(max(peaks, key=lambda x: c0 + c1 * math.cos(x) + c2 * math.sin(x)))
 
 
@@ -823,7 +852,9 @@ def _rest_arms(
     Flexion lowers/raises the elbow onto the surface (``upper_arm_radius``
     above it, less ``sink`` where a soft mattress gives under the arm), then the
     elbow flexes as little as needed for the wrist to clear it by
-    ``forearm_radius`` (less ``sink``).
+    ``forearm_radius`` (less ``sink``). Both arms are solved together: each
+    height is a sinusoid of its one hinge angle, fitted from three forward
+    kinematics of the two arms at once (see :func:`_first_root`).
     """
     b = profile.body
     fk = _fk_for(b)
@@ -832,22 +863,28 @@ def _rest_arms(
         q[f"shoulder_{side}_abduction"] = abduction
         q[f"shoulder_{side}_rotation"] = 0.0
         q[f"elbow_{side}"] = 0.0
-        flex = f"shoulder_{side}_flexion"
-
-        def elbow_gap(a: float, flex: str = flex, side: str = side) -> float:
-            q[flex] = a
-            return fk.site(q, f"forearm_{side}")[2] - (surface_z + b.upper_arm_radius - sink)
-
-        lo, hi = rom[flex]
-        q[flex] = _first_root(elbow_gap, max(lo, flexion_bracket[0]), min(hi, flexion_bracket[1]))
-        elbow = f"elbow_{side}"
-
-        def wrist_gap(g: float, elbow: str = elbow, side: str = side) -> float:
-            q[elbow] = g
-            return fk.site(q, f"hand_{side}")[2] - (surface_z + b.forearm_radius - sink)
-
-        lo, hi = rom[elbow]
-        q[elbow] = _first_root(wrist_gap, lo, hi)
+    steps = (
+        ("shoulder_{}_flexion", "forearm_{}", b.upper_arm_radius, flexion_bracket),
+        ("elbow_{}", "hand_{}", b.forearm_radius, (-math.inf, math.inf)),
+    )
+    for joint_fmt, site_fmt, radius, bracket in steps:
+        target = surface_z + radius - sink
+        joints = [joint_fmt.format(side) for side in SIDES]
+        sites = [site_fmt.format(side) for side in SIDES]
+        brackets = []
+        for j in joints:
+            lo, hi = rom[j]
+            brackets.append((max(lo, bracket[0]), min(hi, bracket[1])))
+        xs = [(lo, 0.5 * (lo + hi), hi) for lo, hi in brackets]
+        fs: list[list[float]] = [[], []]
+        fk.load(q)
+        for k in range(3):
+            for i, j in enumerate(joints):
+                fk.set(j, xs[i][k])
+            for i, z in enumerate(fk.heights(sites)):
+                fs[i].append(z - target)
+        for i, j in enumerate(joints):
+            q[j] = _first_root_fitted(xs[i], fs[i])
 
 
 _SUPINE_ATTRS = ("hinge_x", "hinge_z", "surface_z", "head_rest")

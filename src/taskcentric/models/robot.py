@@ -405,6 +405,7 @@ def add_robot(
     *,
     prefix: str = ROBOT_PREFIX,
     inflate_m: float = 0.0,
+    base_inflate_m: float = 0.0,
 ) -> None:
     """Add the robot under ``parent`` with planar base joints and named tool sites.
 
@@ -412,31 +413,21 @@ def add_robot(
     ``torso``, the arm and head joints by their description names; bodies by
     the link they model; sites ``tool_left``/``tool_right``; camera ``head_camera``.
     Collision geoms have ``group=1`` and no collision bits: the scene sets them.
-    ``inflate_m`` grows every collision shape (the optimization safety margin).
+    ``inflate_m`` grows every collision shape, ``base_inflate_m`` the mobile
+    base's shapes only, horizontally (safety margins of the optimization model).
     """
-    if inflate_m < 0:
-        raise InvalidInputError("inflate_m", inflate_m, "a margin >= 0 [m]")
+    if inflate_m < 0 or base_inflate_m < 0:
+        raise InvalidInputError("inflate_m", (inflate_m, base_inflate_m), "margins >= 0 [m]")
 
-    def grown(s: Shape) -> Shape:
-        if inflate_m == 0:
+    def grown(s: Shape, extra_xy: float = 0.0) -> Shape:
+        if inflate_m == 0 and extra_xy == 0:
             return s
         if s.type == "box":
-            return Shape(
-                s.name,
-                s.link,
-                s.type,
-                center=s.center,
-                size=tuple(v + 2 * inflate_m for v in s.size),
-            )  # type: ignore[arg-type]
-        return Shape(
-            s.name,
-            s.link,
-            s.type,
-            center=s.center,
-            start=s.start,
-            end=s.end,
-            radius=s.radius + inflate_m,
-        )
+            grow = (inflate_m + extra_xy, inflate_m + extra_xy, inflate_m)
+            size = tuple(v + 2 * e for v, e in zip(s.size, grow))
+            return Shape(s.name, s.link, s.type, center=s.center, size=size)  # type: ignore[arg-type]
+        return Shape(s.name, s.link, s.type, center=s.center, start=s.start, end=s.end,
+                     radius=s.radius + inflate_m + extra_xy)
 
     fp = parent.add_body()
     fp.name = f"{prefix}base_footprint"
@@ -454,7 +445,7 @@ def add_robot(
     base.name = f"{prefix}base_link"
     base.pos = robot.footprint_to_base_link
     for s in robot.base_collision:
-        _add_shape(base, grown(s), prefix, ROBOT_RGBA["base"])
+        _add_shape(base, grown(s, base_inflate_m), prefix, ROBOT_RGBA["base"])
     torso = base.add_body()
     torso.name = f"{prefix}torso_lift_link"
     torso.pos = robot.torso.origin

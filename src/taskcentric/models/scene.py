@@ -87,6 +87,15 @@ class Scene:
         robot: a robot name (``pr2``) or robot file.
         variant: ``optimization`` (inflated geometry) or ``exact``.
         margin_m: furniture safety margin of the optimization variant [m].
+        base_margin_m: horizontal margin around the robot's base in the optimization
+            variant [m]; ``None`` derives it from the room's base error model: one
+            standard deviation of the displacement of the base's side, ``sqrt(
+            sigma_xy^2 + (w sigma_theta)^2)`` with ``w`` the base's half width (3.1 cm
+            for 1 cm and 5 deg). The 3 cm furniture margin alone lets a base parked
+            3 cm from the bed touch it under a 5 deg heading error; measured on
+            wiping the mouth (paper budget, 200 trials): no base margin 69 %
+            success, one sigma 93 %, two sigma 87 % (the base is then kept too far
+            from the bed to reach the mouth robustly).
         vision_rays_block: the laptop's eye-to-screen rays are obstacles.
     """
 
@@ -98,6 +107,7 @@ class Scene:
         *,
         variant: Variant = "optimization",
         margin_m: float = 0.03,
+        base_margin_m: float | None = None,
         vision_rays_block: bool = True,
     ) -> None:
         if variant not in VARIANTS:
@@ -111,6 +121,15 @@ class Scene:
         self.robot = robot if isinstance(robot, RobotDesc) else load_robot(robot)
         self.variant = variant
         self.margin_m = margin_m if variant == "optimization" else 0.0
+        if base_margin_m is None:
+            err = self.room.robot.error
+            half_w = max((max(sh.size[:2]) / 2 for sh in self.robot.base_collision
+                          if sh.type == "box"), default=0.0)
+            base_margin_m = float(np.hypot(max(err.get("x", 0.0), err.get("y", 0.0)),
+                                           half_w * err.get("theta", 0.0)))
+        if not 0.0 <= base_margin_m <= 0.5:
+            raise InvalidInputError("base_margin_m", base_margin_m, "a margin in [0, 0.5] m")
+        self.base_margin_m = base_margin_m if variant == "optimization" else 0.0
 
         spec = mujoco.MjSpec()
         spec.modelname = f"taskcentric_{self.room.name}_{variant}"
@@ -124,7 +143,7 @@ class Scene:
         _add_lights(spec)
         room_mod.add_room(spec, self.room, inflate_m=self.margin_m)
         human.add_person(spec, spec.worldbody, self.person, inflate=variant == "optimization")
-        add_robot(spec, spec.worldbody, self.robot)
+        add_robot(spec, spec.worldbody, self.robot, base_inflate_m=self.base_margin_m)
         # The shoulder housing (pan and lift links) sits in the torso shell on the
         # real robot: those pairs are never contacts.
         for side in self.robot.arms:
@@ -252,7 +271,8 @@ class Scene:
     def goals_world(self, task) -> FloatArray:
         """World poses ``(n_goals, 4, 4)`` of a task's goals in the current configuration."""
         frames = {f: self.world_T_frame(f) for f in set(task.frames)}
-        return np.stack([frames[g.frame] @ g.matrix() for g in task.goals])
+        F = np.stack([frames[g.frame] for g in task.goals])
+        return F @ np.stack([g.matrix() for g in task.goals])
 
     def goals_base(self, task) -> FloatArray:
         """Goal poses in the robot's ``base_link``, ``(n_goals, 4, 4)``."""

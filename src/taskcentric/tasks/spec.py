@@ -41,7 +41,7 @@ the world when the person lies on a flat bed; a test checks the model against it
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from importlib import resources
 from pathlib import Path
 
@@ -108,7 +108,14 @@ class TaskGoal:
     quaternion_xyzw: tuple[float, float, float, float]
 
     def matrix(self) -> NDArray[np.float64]:
-        return make_transform(self.position, quat_xyzw_to_matrix(self.quaternion_xyzw))
+        """``frame_T_goal`` ``(4, 4)`` (computed once)."""
+        return self._matrix
+
+    @cached_property
+    def _matrix(self) -> NDArray[np.float64]:
+        T = make_transform(self.position, quat_xyzw_to_matrix(self.quaternion_xyzw))
+        T.setflags(write=False)
+        return T
 
 
 @dataclass(frozen=True)

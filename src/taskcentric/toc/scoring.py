@@ -107,49 +107,68 @@ class TocScorer:
         self.free_grid = list(itertools.product(*grids)) or [()]
         self.n_evaluations = 0
 
-    # -- one configuration ------------------------------------------------
+    # -- configurations ---------------------------------------------------
     def score_config(self, config: Mapping[str, float]) -> ConfigScore:
         """Reach and JLWKI per goal from one configuration (all scene parameters)."""
-        self.n_evaluations += 1
-        n = self.task.n_goals
-        reached = np.zeros(n, dtype=bool)
-        manip = np.zeros(n)
-        base_xy = np.array([config["base_x"], config["base_y"]])
-        best_h = -np.inf
-        status = "unreached"
-        any_config_ok = False
-        for b in self.free_grid:
-            values = {**config, **self.uncontrollable, **dict(zip(self.free_names, b))}
-            self.scene.configure(values, arm=self.arm)
-            goals = self.scene.goals_world(self.task)
-            d = np.linalg.norm(goals[:, :2, 3] - base_xy, axis=1).min()
-            if d > FAR_M:
-                h, st = -1.0 - 2.0 * (d - FAR_M), "far"
-            elif self.scene.robot_in_collision():
-                h, st = -0.75 - 0.2 * (FAR_M - d) / FAR_M, "base_collision"
-            else:
-                any_config_ok = True
-                res = self.evaluator.evaluate_world(goals)
-                reached |= res.reached
-                manip = np.maximum(manip, res.jlwki)
-                shoulder = self.scene.shoulder_world()
-                excess = np.maximum(np.linalg.norm(goals[:, :3, 3] - shoulder, axis=1) - 0.5, 0.0)
-                h, st = -0.5 * float(np.mean(np.minimum(excess, 1.0))) - 0.01, "unreached"
-            if h > best_h:
-                best_h, status = h, st
-        if reached.any():
-            status = "ok"
-        elif any_config_ok:
-            status = "unreached"
-        return ConfigScore(reached, manip, float(best_h), status)
+        return self.score_configs([config])[0]
 
-    # -- a set --------------------------------------------------------------
+    def score_configs(self, configs: Sequence[Mapping[str, float]]) -> list[ConfigScore]:
+        """Score many configurations with one batched reach evaluation (a population)."""
+        n = self.task.n_goals
+        per: list[dict] = []
+        cases, owners = [], []
+        for k, config in enumerate(configs):
+            self.n_evaluations += 1
+            base_xy = np.array([config["base_x"], config["base_y"]])
+            st = {"best_h": -np.inf, "status": "unreached", "ok": False}
+            for b in self.free_grid:
+                values = {**config, **self.uncontrollable, **dict(zip(self.free_names, b))}
+                self.scene.configure(values, arm=self.arm)
+                goals = self.scene.goals_world(self.task)
+                d = float(np.linalg.norm(goals[:, :2, 3] - base_xy, axis=1).min())
+                if d > FAR_M:
+                    h, status = -1.0 - 2.0 * (d - FAR_M), "far"
+                elif self.scene.robot_in_collision():
+                    h, status = -0.75 - 0.2 * (FAR_M - d) / FAR_M, "base_collision"
+                else:
+                    st["ok"] = True
+                    shoulder = self.scene.shoulder_world()
+                    excess = np.maximum(
+                        np.linalg.norm(goals[:, :3, 3] - shoulder, axis=1) - 0.5, 0.0)
+                    h, status = -0.5 * float(np.mean(np.minimum(excess, 1.0))) - 0.01, "unreached"
+                    cases.append(self.evaluator.case(goals))
+                    owners.append(k)
+                if h > st["best_h"]:
+                    st["best_h"], st["status"] = h, status
+            per.append(st)
+        reached = np.zeros((len(configs), n), dtype=bool)
+        manip = np.zeros((len(configs), n))
+        for k, res in zip(owners, self.evaluator.evaluate_many(cases)):
+            reached[k] |= res.reached
+            manip[k] = np.maximum(manip[k], res.jlwki)
+        out = []
+        for k, st in enumerate(per):
+            status = "ok" if reached[k].any() else ("unreached" if st["ok"] else st["status"])
+            out.append(ConfigScore(reached[k], manip[k], float(st["best_h"]), status))
+        return out
+
+    # -- sets ---------------------------------------------------------------
     def score_set(self, configs: Sequence[Mapping[str, float]]) -> SetScore:
         """The score of a set of configurations (best over its non-empty subsets)."""
-        if not configs:
-            raise InvalidInputError("configs", configs, "at least one configuration")
-        per = tuple(self.score_config(c) for c in configs)
-        return combine(per, self.weights)
+        return self.score_sets([configs])[0]
+
+    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> list[SetScore]:
+        """Scores of many sets, every configuration of all of them in one batch."""
+        for c in sets:
+            if not c:
+                raise InvalidInputError("configs", c, "at least one configuration")
+        flat = [c for cs in sets for c in cs]
+        scores = self.score_configs(flat)
+        out, i = [], 0
+        for cs in sets:
+            out.append(combine(scores[i:i + len(cs)], self.weights))
+            i += len(cs)
+        return out
 
 
 def combine(per: Sequence[ConfigScore], weights: FloatArray) -> SetScore:

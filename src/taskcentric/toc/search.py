@@ -204,11 +204,11 @@ class TocSearch:
             es = cma.CMAEvolutionStrategy(np.asarray(x0, dtype=float).tolist(), 1.0, opts)
             while not es.stop():
                 X = es.ask()
+                XS = [np.clip(x, lower, upper) for x in X]
+                scores = self.scorer.score_sets([self.decode(xs) for xs in XS])
+                self.evaluations += len(X)
                 f = []
-                for x in X:
-                    xs = np.clip(x, lower, upper)
-                    sc = self.scorer.score_set(self.decode(xs))
-                    self.evaluations += 1
+                for xs, sc in zip(XS, scores):
                     f.append(-sc.score)
                     if best is None or sc.score > best[0]:
                         best = (sc.score, xs.copy(), sc)

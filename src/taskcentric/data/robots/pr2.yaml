@@ -59,7 +59,9 @@ arms:
       - {name: shoulder_lift, link: l_shoulder_lift_joint, type: sphere, center: [0.0, 0.0, 0.0], radius: 0.125}
       - {name: upper_arm, link: l_upper_arm_roll_joint, type: capsule, from: [0.08, 0.0, 0.0], to: [0.39, 0.0, 0.0], radius: 0.095}
       - {name: forearm, link: l_forearm_roll_joint, type: capsule, from: [0.0, 0.0, 0.0], to: [0.29, 0.0, 0.0], radius: 0.075}
-      - {name: gripper, link: l_wrist_roll_joint, type: box, center: [0.105, 0.0, 0.0], size: [0.21, 0.12, 0.056]}
+      # palm (mesh bounding box) and the closed fingers holding a tool, tips 2 cm past the tool frame
+      - {name: palm, link: l_wrist_roll_joint, type: box, center: [0.0774, 0.0, 0.0], size: [0.096, 0.101, 0.0484]}
+      - {name: fingers, link: l_wrist_roll_joint, type: box, center: [0.1625, 0.0, 0.0], size: [0.075, 0.06, 0.03]}
     # postures used to test whether the base pose alone collides (original_system.md §4)
     postures:
       up: [1.8, 2.45, 1.9, -2.0, -3.5, -1.5, 0.0]
@@ -79,7 +81,9 @@ arms:
       - {name: shoulder_lift, link: r_shoulder_lift_joint, type: sphere, center: [0.0, 0.0, 0.0], radius: 0.125}
       - {name: upper_arm, link: r_upper_arm_roll_joint, type: capsule, from: [0.08, 0.0, 0.0], to: [0.39, 0.0, 0.0], radius: 0.095}
       - {name: forearm, link: r_forearm_roll_joint, type: capsule, from: [0.0, 0.0, 0.0], to: [0.29, 0.0, 0.0], radius: 0.075}
-      - {name: gripper, link: r_wrist_roll_joint, type: box, center: [0.105, 0.0, 0.0], size: [0.21, 0.12, 0.056]}
+      # palm (mesh bounding box) and the closed fingers holding a tool, tips 2 cm past the tool frame
+      - {name: palm, link: r_wrist_roll_joint, type: box, center: [0.0774, 0.0, 0.0], size: [0.096, 0.101, 0.0484]}
+      - {name: fingers, link: r_wrist_roll_joint, type: box, center: [0.1625, 0.0, 0.0], size: [0.075, 0.06, 0.03]}
     postures:
       up: [-1.8, 2.45, -1.9, -2.0, 3.5, -1.5, 0.0]
       tucked: [-1.5708, -0.52, 0.0, -2.0944, 0.0, 0.0, 0.0]
