@@ -1,0 +1,122 @@
+"""One-call entry points of TOC: optimize a task in a room, evaluate a result.
+
+These are what the CLI, the offline sweep (one call per sample of the
+uncontrollable parameters, possibly on another machine) and the benchmarks use.
+Everything in and out is plain data (names, paths, numbers, dicts), so a call
+can be shipped to a worker process or a Dask cluster.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+from typing import Any
+
+from taskcentric import __version__
+from taskcentric.errors import InvalidInputError
+from taskcentric.models.scene import Scene
+from taskcentric.tasks import load_task
+from taskcentric.toc.montecarlo import MonteCarloResult, monte_carlo
+from taskcentric.toc.result import config_from_json, config_to_json
+from taskcentric.toc.scoring import TocScorer
+from taskcentric.toc.search import SearchSettings, TocSearch
+
+BUDGETS = ("quick", "paper")
+
+
+def make_scene(env: str, person: str = "male_50th", *, variant: str = "optimization") -> Scene:
+    return Scene(env, person, variant=variant)  # type: ignore[arg-type]
+
+
+def optimize(
+    task: str,
+    env: str = "bed",
+    *,
+    person: str = "male_50th",
+    budget: str = "paper",
+    seed: int = 0,
+    max_configs: int = 2,
+    arm: str | None = None,
+    bounds: Mapping[str, tuple[float, float]] | None = None,
+    uncontrollable: Mapping[str, float] | None = None,
+    progress: Callable[[int, str], None] | None = None,
+    scene: Scene | None = None,
+) -> dict[str, Any]:
+    """Choose configurations for ``task`` in room ``env``; returns the result dict.
+
+    ``task``/``env``/``person`` are built-in names or file paths. ``bounds`` narrow
+    parameters (user constraints, on top of the task's own, e.g. feeding's head
+    rest >= 55 deg). ``uncontrollable`` sets where the person is (default: nominal).
+    """
+    if budget not in BUDGETS:
+        raise InvalidInputError("--budget", budget, choices=BUDGETS)
+    t0 = time.perf_counter()
+    spec = load_task(task)
+    scene = scene or make_scene(env, person)
+    all_bounds = {k: v["bounds"] for k, v in spec.constraints.items()}
+    for k, v in (bounds or {}).items():
+        if k in all_bounds:
+            lo, hi = all_bounds[k]
+            all_bounds[k] = (max(lo, v[0]), min(hi, v[1]))
+        else:
+            all_bounds[k] = (float(v[0]), float(v[1]))
+    controllable = set(scene.parameter_names("controllable"))
+    for k in list(all_bounds):
+        if k not in controllable:
+            if k in spec.constraints:  # a task constraint on a DoF this room does not move
+                del all_bounds[k]
+            else:
+                raise InvalidInputError("bound on", k, choices=controllable)
+    scorer = TocScorer(scene, spec, uncontrollable=uncontrollable, arm=arm)
+    search = TocSearch(scorer, bounds=all_bounds, settings=SearchSettings.for_budget(budget),
+                       seed=seed, progress=progress)
+    res = search.search(max_configs)
+    return {
+        "task": spec.name,
+        "env": scene.room.name,
+        "configs": [config_to_json(c) for c in res.configs],
+        "score": res.score.score,
+        "reachability": res.score.reachability,
+        "manipulability": res.score.manipulability,
+        "evaluations": res.evaluations,
+        "seconds": time.perf_counter() - t0,
+        "seed": seed,
+        "version": __version__,
+        "budget": budget,
+        "n_configs": len(res.configs),
+        "reason": res.reason,
+        "arm": scorer.arm,
+        "task_source": task,
+        "env_source": env,
+        "person": person,
+        "uncontrollable": dict(scorer.uncontrollable),
+        "bounds": {k: list(v) for k, v in all_bounds.items()},
+        "runs": [
+            {"label": r.label, "n_configs": r.n_configs, "score": r.score,
+             "reachability": r.reachability, "manipulability": r.manipulability,
+             "iterations": r.iterations, "evaluations": r.evaluations, "stop": r.stop}
+            for r in res.runs
+        ],
+        "per_config": [
+            {"reached": [bool(v) for v in pc.reached], "jlwki": [float(v) for v in pc.manip],
+             "status": pc.status}
+            for pc in res.score.per_config
+        ],
+    }
+
+
+def evaluate(
+    result: Mapping[str, Any],
+    *,
+    trials: int = 200,
+    seed: int = 0,
+    progress: Callable[[int], None] | None = None,
+    scene: Scene | None = None,
+) -> MonteCarloResult:
+    """Monte Carlo success of a result dict's configurations (exact test models)."""
+    spec = load_task(result.get("task_source", result["task"]))
+    scene = scene or make_scene(result.get("env_source", result["env"]),
+                                result.get("person", "male_50th"), variant="exact")
+    configs = [config_from_json(c, f"configs[{i}]") for i, c in enumerate(result["configs"])]
+    return monte_carlo(scene, spec, configs, trials=trials, seed=seed,
+                       nominal=result.get("uncontrollable") or None, progress=progress)
