@@ -245,6 +245,144 @@ def cmd_scene_info(args: argparse.Namespace) -> int:
     return 0
 
 
+# ---------------------------------------------------------------------------- toc
+
+
+def _parse_bounds(items: list[str] | None, degrees: bool) -> dict[str, tuple[float, float]]:
+    out: dict[str, tuple[float, float]] = {}
+    flag = "--bound-deg" if degrees else "--bound"
+    for item in items or []:
+        if "=" not in item:
+            raise InvalidInputError(flag, item, "NAME=LO,HI, e.g. bed/head_rest=55,75 (degrees)"
+                                    if degrees else "NAME=LO,HI, e.g. base_y=-1.7,0")
+        name, rng = item.split("=", 1)
+        lo, hi = _floats(rng, 2, f"{flag} {name}")
+        if lo > hi:
+            raise InvalidInputError(f"{flag} {name}", rng, "LO <= HI")
+        out[name] = (float(np.radians(lo)), float(np.radians(hi))) if degrees else (lo, hi)
+    return out
+
+
+def _out_dir(path: str):
+    from pathlib import Path
+
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError("--out", path, "a directory (it exists as a file)")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _describe(c: dict) -> str:
+    b = c["base"]
+    text = (f"base x {b['x']:+.3f} m, y {b['y']:+.3f} m, theta {np.degrees(b['theta']):+.1f} deg, "
+            f"torso {c['torso']:.3f} m")
+    if c.get("bed"):
+        text += f", bed height {c['bed']['height']:.3f} m, head rest {c['bed']['head_rest_deg']:.1f} deg"
+    return text
+
+
+def cmd_toc_optimize(args: argparse.Namespace) -> int:
+    from taskcentric.progress import Progress
+    from taskcentric.toc.api import make_scene, optimize
+    from taskcentric.toc.result import write_result
+
+    out = _out_dir(args.out)
+    if args.max_configs not in (1, 2):
+        raise InvalidInputError("--max-configs", args.max_configs, "1 or 2")
+    bounds = {**_parse_bounds(args.bound, False), **_parse_bounds(args.bound_deg, True)}
+    task = args.task_file or args.task
+    env = args.env_file or args.env
+    person = args.person_file or args.person
+    scene = make_scene(env, person)  # validates the room and person before the search
+    bar = Progress(None, f"toc {args.task if not args.task_file else task}", enabled=not args.quiet)
+    result = optimize(task, env, person=person, budget=args.budget, seed=args.seed,
+                      max_configs=args.max_configs, arm=args.arm, bounds=bounds,
+                      progress=lambda n, label: bar.update(n, label), scene=scene)
+    bar.close()
+    write_result(out / "result.json", result)
+    print(f"{result['task']} in {result['env']}: score {result['score']:.4f}, reachability "
+          f"{result['reachability']:.3f}, manipulability {result['manipulability']:.3f} "
+          f"({result['evaluations']} evaluations, {result['seconds']:.1f} s, seed {args.seed})")
+    print(result["reason"])
+    for i, c in enumerate(result["configs"]):
+        print(f"  config {i + 1}: {_describe(c)}")
+    if not args.no_figures:
+        _toc_figures(result, out, args)
+    print(f"wrote {out / 'result.json'}" + ("" if args.no_figures else
+                                            f", {out / 'configs.png'}, {out / 'score_map.png'}"))
+    return 0
+
+
+def _toc_figures(result: dict, out, args: argparse.Namespace) -> None:
+    from taskcentric.tasks import load_task
+    from taskcentric.toc import figures
+    from taskcentric.toc.api import make_scene
+    from taskcentric.toc.result import config_from_json
+    from taskcentric.toc.scoring import TocScorer
+
+    task = load_task(result["task_source"])
+    configs = [config_from_json(c) for c in result["configs"]]
+    exact = make_scene(result["env_source"], result["person"], variant="exact")
+    reached = [pc["reached"] for pc in result.get("per_config", [])]
+    used = reached[: len(configs)] if len(reached) >= len(configs) else None
+    figures.render_configs_png(exact, task, configs, out / "configs.png", reached=used)
+    opt = make_scene(result["env_source"], result["person"])
+    scorer = TocScorer(opt, task, arm=result.get("arm"))
+    lo_x, hi_x = opt.parameters["base_x"].bounds
+    lo_y, hi_y = opt.parameters["base_y"].bounds
+    step = 0.1 if args.budget == "quick" else 0.05
+    smap = figures.score_map(scorer, configs[0], x_range=(lo_x, hi_x), y_range=(lo_y, hi_y),
+                             step=step, thetas=8 if args.budget == "quick" else 16)
+    figures.score_map_png(smap, exact, task, out / "score_map.png", configs=configs)
+
+
+def cmd_toc_evaluate(args: argparse.Namespace) -> int:
+    from taskcentric.progress import Progress
+    from taskcentric.toc.api import evaluate
+    from taskcentric.toc.result import read_result
+
+    result = read_result(args.result)
+    bar = Progress(args.trials, "monte carlo", enabled=not args.json)
+    mc = evaluate(result, trials=args.trials, seed=args.seed, progress=bar.update)
+    bar.close()
+    _print(mc.summary(), args.json)
+    return 0
+
+
+def cmd_toc_compare(args: argparse.Namespace) -> int:
+    """The design application (dissertation 2.5.1): one task optimized in several rooms."""
+    from taskcentric.toc.api import evaluate, optimize
+    from taskcentric.toc.result import write_result
+
+    out = _out_dir(args.out)
+    envs = [e for e in args.envs.split(",") if e]
+    if len(envs) < 2:
+        raise InvalidInputError("--envs", args.envs, "two or more rooms, comma separated")
+    rows = []
+    for env in envs:
+        result = optimize(args.task_file or args.task, env, person=args.person_file or args.person,
+                          budget=args.budget, seed=args.seed, max_configs=args.max_configs)
+        d = _out_dir(str(out / env.replace("/", "_").removesuffix(".yaml")))
+        write_result(d / "result.json", result)
+        mc = evaluate(result, trials=args.trials, seed=args.seed)
+        rows.append({"env": result["env"], "n_configs": result["n_configs"],
+                     "score": result["score"], "reachability": result["reachability"],
+                     "manipulability": result["manipulability"], **mc.summary(),
+                     "configs": result["configs"], "seconds": result["seconds"]})
+    lines = ["| room | configs | score | reach | manip | MC success | MC accuracy |",
+             "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['env']} | {r['n_configs']} | {r['score']:.4f} | "
+                     f"{r['reachability']:.3f} | {r['manipulability']:.3f} | "
+                     f"{100 * r['success_rate']:.1f} % | {100 * r['accuracy_mean']:.1f} % |")
+    table = "\n".join(lines)
+    (out / "compare.md").write_text(f"# {args.task}: rooms compared\n\n{table}\n")
+    (out / "compare.json").write_text(json.dumps(rows, indent=2))
+    print(table)
+    return 0
+
+
 # ---------------------------------------------------------------------------- parser
 
 
@@ -312,6 +450,54 @@ def build_parser() -> argparse.ArgumentParser:
     sr.add_argument("--height", type=int, default=900)
     sr.add_argument("--out", required=True, help="PNG file to write")
     sr.set_defaults(func=cmd_scene_render)
+
+    toc = sub.add_parser("toc", help="task-centric optimization of configurations")
+    tsub2 = toc.add_subparsers(dest="toc_command", required=True, parser_class=_Parser)
+
+    def task_args(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("--task", default="wiping_mouth", help="built-in task name")
+        sp.add_argument("--task-file", help="a task file instead of --task")
+        sp.add_argument("--env", default="bed", help="room (bed, bed_no_wall, wheelchair)")
+        sp.add_argument("--env-file", help="a room file instead of --env")
+        sp.add_argument("--person", default="male_50th", help="built-in person")
+        sp.add_argument("--person-file", help="a person file instead of --person")
+        sp.add_argument("--budget", choices=("quick", "paper"), default="paper")
+        sp.add_argument("--max-configs", type=int, default=2, help="1 or 2")
+        sp.add_argument("--seed", type=int, default=0)
+
+    to = tsub2.add_parser("optimize", help="choose one or two configurations for a task")
+    task_args(to)
+    to.add_argument("--arm", choices=ARMS, help="default: the task's arm")
+    to.add_argument("--bound", action="append", metavar="NAME=LO,HI",
+                    help="narrow a parameter's bounds [m, rad], e.g. base_y=-1.7,0")
+    to.add_argument("--bound-deg", action="append", metavar="NAME=LO,HI",
+                    help="the same in degrees, e.g. bed/head_rest=55,75")
+    to.add_argument("--no-figures", action="store_true", help="skip configs.png/score_map.png")
+    to.add_argument("--quiet", action="store_true", help="no progress line")
+    to.add_argument("--out", required=True, help="directory for result.json and figures")
+    to.set_defaults(func=cmd_toc_optimize)
+
+    te = tsub2.add_parser("evaluate", help="Monte Carlo success of a result")
+    te.add_argument("--result", required=True, help="a result.json")
+    te.add_argument("--trials", type=int, default=200)
+    te.add_argument("--seed", type=int, default=0)
+    te.add_argument("--json", action="store_true")
+    te.set_defaults(func=cmd_toc_evaluate)
+
+    tc = tsub2.add_parser("compare", help="one task optimized in several rooms, side by side")
+    task_args(tc)
+    tc.add_argument("--envs", default="bed,bed_no_wall", help="rooms, comma separated")
+    tc.add_argument("--trials", type=int, default=200)
+    tc.add_argument("--out", required=True)
+    tc.set_defaults(func=cmd_toc_compare)
+
+    try:  # the offline sweep and lookup (toc build, toc query)
+        from taskcentric.toc import cli_sweep
+    except ImportError:  # pragma: no cover - only while the module is being written
+        cli_sweep = None
+    if cli_sweep is not None:
+        cli_sweep.add_build_parser(tsub2)
+        cli_sweep.add_query_parser(tsub2)
 
     si = ssub.add_parser("info", help="the scene's parameter map")
     scene_args(si)

@@ -1,0 +1,203 @@
+"""``taskcentric toc build`` (offline sweep + lookup) and ``toc query`` (online lookup).
+
+The main CLI registers these on its ``toc`` sub-command::
+
+    toc build --task wiping_mouth --env bed --samples 9 --store wm.sqlite --out wm.json
+    toc query --lookup wm.json --person-x 0.05 --person-y -0.02 --json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+from typing import Any
+
+from taskcentric.errors import InvalidInputError
+
+# query flag -> (lookup feature, conversion to the feature's unit)
+QUERY_FEATURES = {
+    "person/offset_x": ("person_x", "--person-x", 1.0),
+    "person/offset_y": ("person_y", "--person-y", 1.0),
+    "person/yaw": ("person_yaw_deg", "--person-yaw-deg", math.pi / 180.0),
+}
+
+
+def add_build_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``build`` to the ``toc`` sub-command's subparsers."""
+    b = subparsers.add_parser(
+        "build",
+        help="optimize over samples of where the person is, and fit the online lookup",
+        description="Run one TOC optimization per sample of the uncontrollable parameters "
+        "(resumable: finished samples are kept in --store) and write the nearest-sample lookup.",
+    )
+    b.add_argument("--task", help="task name (see 'taskcentric tasks list')")
+    b.add_argument("--task-file", help="a task file instead of --task")
+    b.add_argument("--env", default="bed", help="room name or file (bed, bed_no_wall, wheelchair)")
+    b.add_argument("--person", default="male_50th", help="person name")
+    b.add_argument("--person-file", help="a person file instead of --person")
+    b.add_argument(
+        "--samples",
+        type=int,
+        required=True,
+        help="number of samples (9, 25, ... give a regular grid in a bed)",
+    )
+    b.add_argument("--store", required=True, help="SQLite file of finished samples (resumable)")
+    b.add_argument("--budget", choices=("quick", "paper"), default="paper")
+    b.add_argument("--max-configs", type=int, choices=(1, 2), default=2)
+    b.add_argument("--seed", type=int, default=0)
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
+    where.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ([cluster] extra)")
+    b.add_argument("--out", required=True, help="lookup file to write (JSON)")
+    b.set_defaults(func=cmd_build)
+    return b
+
+
+def add_query_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add ``query`` to the ``toc`` sub-command's subparsers."""
+    q = subparsers.add_parser(
+        "query",
+        help="configurations for an observed person position, from a built lookup",
+    )
+    q.add_argument("--lookup", required=True, help="lookup file written by 'toc build'")
+    q.add_argument("--person-x", type=float, required=True, help="person offset x [m]")
+    q.add_argument("--person-y", type=float, required=True, help="person offset y [m]")
+    q.add_argument(
+        "--person-yaw-deg", type=float, help="person yaw [deg] (wheelchair lookups; default 0)"
+    )
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=cmd_query)
+    return q
+
+
+# ---------------------------------------------------------------------------- handlers
+
+
+def cmd_build(args: argparse.Namespace) -> int:
+    from taskcentric.models.scene import Scene
+    from taskcentric.toc.lookup import ConfigLookup
+    from taskcentric.toc.store import ResultStore
+    from taskcentric.toc.sweep import run_sweep, sample_uncontrollable, summarize_scores
+
+    task = args.task_file or args.task
+    if not task:
+        raise InvalidInputError("--task", None, "a task name, or --task-file FILE")
+    person = args.person_file or args.person
+    if args.samples < 1:
+        raise InvalidInputError("--samples", args.samples, "a number of samples >= 1")
+    if args.workers < 1:
+        raise InvalidInputError("--workers", args.workers, "a number of processes >= 1")
+    scene = Scene(args.env, person)
+    samples = sample_uncontrollable(scene, args.samples, args.seed)
+    with ResultStore(
+        args.store, task=task, env=args.env, person=person, budget=args.budget, seed=args.seed
+    ) as store:
+        try:
+            report = run_sweep(
+                task,
+                args.env,
+                person=person,
+                samples=samples,
+                store=store,
+                budget=args.budget,
+                seed=args.seed,
+                max_configs=args.max_configs,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                progress=True,
+            )
+        except KeyboardInterrupt:
+            print(
+                f"taskcentric: interrupted; {len(store)} finished samples are kept in "
+                f"{args.store}; rerun the same command to resume",
+                file=sys.stderr,
+            )
+            return 130
+        lookup = ConfigLookup.from_store(store, keys=report.keys)
+    lookup.save(args.out)
+    stats = summarize_scores(lookup.results_)
+    names = ", ".join(lookup.feature_names_) or "no uncontrollable parameters"
+    text = (
+        f"Built a nearest-sample lookup for {task} in {args.env} ({person}, {args.budget} budget, "
+        f"seed {args.seed}) over {stats['n']} of {report.total} samples of {names}: "
+        f"{report.computed} optimized now in {report.seconds:.1f} s, {report.skipped} already in "
+        f"{args.store}, {len(report.failed)} failed. Scores {stats['min']:.3f} to "
+        f"{stats['max']:.3f} (median {stats['median']:.3f}); {stats['two_configs']} samples "
+        f"chose two configurations. Wrote {args.out}."
+    )
+    if report.failed:
+        f0 = report.failed[0]
+        text += (
+            f" First failure ({f0.key}): {f0.message}. Rerun the same command to retry "
+            "the failed samples."
+        )
+    print(text)
+    return 1 if report.failed else 0
+
+
+def cmd_query(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from taskcentric.toc.lookup import ConfigLookup
+
+    lookup = ConfigLookup.load(args.lookup)
+    given = vars(args)
+    row = []
+    for name in lookup.feature_names_:
+        if name not in QUERY_FEATURES:
+            raise InvalidInputError(
+                "lookup feature",
+                name,
+                f"one this command can set ({', '.join(QUERY_FEATURES)})",
+                source=args.lookup,
+            )
+        attr, _, scale = QUERY_FEATURES[name]
+        value = given.get(attr)
+        row.append(0.0 if value is None else float(value) * scale)
+    for name, (attr, flag, _) in QUERY_FEATURES.items():
+        if given.get(attr) is not None and name not in lookup.feature_names_:
+            raise InvalidInputError(
+                flag,
+                given[attr],
+                f"no {flag} for this lookup (its features: {', '.join(lookup.feature_names_)})",
+                source=args.lookup,
+            )
+    X = np.array([row])
+    if not np.all(np.isfinite(X)):
+        raise InvalidInputError("--person-x/--person-y/--person-yaw-deg", row, "finite numbers")
+    t0 = time.perf_counter()
+    result = lookup.predict(X)[0]
+    query_ms = (time.perf_counter() - t0) * 1e3
+    i = int(lookup.predict_index(X)[0])
+    distance = float(np.linalg.norm(lookup.X_[i] - X[0]))
+    out = {
+        "configs": result.get("configs", []),
+        "score": result.get("score"),
+        "reachability": result.get("reachability"),
+        "sample": dict(zip(lookup.feature_names_, (float(v) for v in lookup.X_[i]))),
+        "distance": distance,
+        "query_ms": query_ms,
+    }
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    print(
+        f"nearest sample {out['sample']} (distance {distance:.4f}), looked up in {query_ms:.3f} ms"
+    )
+    print(f"score {out['score']:.3f}, reachability {out['reachability']:.3f}")
+    for j, c in enumerate(out["configs"]):
+        b = c["base"]
+        line = (
+            f"config {j + 1}: base x {b['x']:.3f} m, y {b['y']:.3f} m, "
+            f"theta {math.degrees(b['theta']):.1f} deg, torso {c['torso']:.3f} m"
+        )
+        if c.get("bed"):
+            line += (
+                f", bed height {c['bed']['height']:.3f} m, head rest "
+                f"{c['bed']['head_rest_deg']:.1f} deg"
+            )
+        print(line)
+    return 0

@@ -1,0 +1,231 @@
+"""The online part of TOC: the function ``f(h) -> r`` fitted on the offline sweep.
+
+Dissertation §2.3.4: a K-nearest-neighbour lookup with ``K = 1`` over the
+``(h, r)`` pairs of the sweep; given the observed uncontrollable parameters
+``h`` (where the person is) it returns the configurations optimized for the
+nearest sample. The original service likewise looked stored configurations up
+instead of optimizing online (original_system.md §8).
+
+Distances are plain Euclidean over the raw values, metres for offsets and
+radians for the yaw, with no feature scaling: over the sweep ranges (±0.15 m,
+±15 deg = ±0.26 rad) the axes have comparable spans, and one radian of the
+person's yaw moves the head by roughly the half metre it sits from the turning
+axis, so a metre and a radian weigh about the same.
+
+Follows the scikit-learn estimator contract: ``__init__`` stores hyperparameters
+only, :meth:`ConfigLookup.fit` returns ``self`` and sets the ``*_`` attributes,
+:meth:`ConfigLookup.predict` refuses when unfitted; :meth:`ConfigLookup.save`
+writes JSON (never pickle) with the package version.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import NotFittedError
+from sklearn.neighbors import NearestNeighbors
+
+from taskcentric import __version__
+from taskcentric.errors import InvalidInputError, ModelFileError
+from taskcentric.toc.store import ResultStore
+
+FORMAT = "taskcentric.config_lookup"
+FORMAT_VERSION = 1
+
+
+class ConfigLookup(BaseEstimator):
+    """Nearest-sample lookup of TOC results.
+
+    Args:
+        n_neighbors: how many nearest samples to consider. With 1 (the
+            dissertation's 1-NN) the nearest sample's result is returned; with more,
+            the best-scoring result among them.
+
+    Fitted attributes: ``feature_names_`` (the uncontrollable parameter names,
+    the columns of ``X``), ``X_`` ``(n_samples, n_features)`` [m, rad],
+    ``results_`` (one result dict per row), ``meta_`` (what the sweep was for),
+    ``nn_`` (the :class:`~sklearn.neighbors.NearestNeighbors` index).
+    """
+
+    def __init__(self, n_neighbors: int = 1) -> None:
+        self.n_neighbors = n_neighbors
+
+    # ------------------------------------------------------------------ fit
+    def fit(
+        self,
+        X: ArrayLike,
+        y: Sequence[Mapping[str, Any]],
+        *,
+        feature_names: Sequence[str] | None = None,
+        meta: Mapping[str, Any] | None = None,
+    ) -> ConfigLookup:
+        """Index samples ``X`` ``(n, d)`` with their result dicts ``y``; returns self."""
+        k = self.n_neighbors
+        if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
+            raise InvalidInputError("n_neighbors", k, "a whole number >= 1")
+        X_arr = np.asarray(X, dtype=float)
+        if X_arr.ndim != 2 or X_arr.shape[0] == 0:
+            raise InvalidInputError("X", f"shape {X_arr.shape}", "a (n_samples, n_features) array")
+        if not np.all(np.isfinite(X_arr)):
+            raise InvalidInputError("X", "non-finite values", "finite uncontrollable values")
+        results = [dict(r) for r in y]
+        if len(results) != X_arr.shape[0]:
+            raise InvalidInputError(
+                "y", f"{len(results)} results", f"{X_arr.shape[0]} (one per row of X)"
+            )
+        if k > X_arr.shape[0]:
+            raise InvalidInputError("n_neighbors", k, f"at most the {X_arr.shape[0]} samples")
+        names = (
+            [str(n) for n in feature_names]
+            if feature_names is not None
+            else [f"x{i}" for i in range(X_arr.shape[1])]
+        )
+        if len(names) != X_arr.shape[1]:
+            raise InvalidInputError(
+                "feature_names", names, f"{X_arr.shape[1]} names (one per column of X)"
+            )
+        self.feature_names_ = names
+        self.X_ = X_arr
+        self.results_ = results
+        self.meta_ = dict(meta or {})
+        # kd-tree, not brute force: brute force pays a thread pool per query (~30 ms)
+        self.nn_ = NearestNeighbors(n_neighbors=int(k), algorithm="kd_tree").fit(X_arr)
+        return self
+
+    @classmethod
+    def from_store(
+        cls, store: ResultStore, *, keys: Sequence[str] | None = None, n_neighbors: int = 1
+    ) -> ConfigLookup:
+        """Fit on the samples in a sweep's store (only ``keys`` if given)."""
+        wanted = None if keys is None else set(keys)
+        rows = [s for k, s in store.items() if wanted is None or k in wanted]
+        if not rows:
+            raise ModelFileError(
+                str(store.path), "has no finished samples to fit on (run 'taskcentric toc build')"
+            )
+        names = sorted(rows[0].params)
+        for s in rows:
+            if sorted(s.params) != names:
+                raise ModelFileError(
+                    str(store.path),
+                    f"sample {s.key!r} has parameters {sorted(s.params)}, others {names}",
+                )
+        X = np.array([[s.params[n] for n in names] for s in rows], dtype=float).reshape(
+            len(rows), len(names)
+        )
+        meta = {k: v for k, v in store.meta.items() if k != "created"}
+        return cls(n_neighbors=n_neighbors).fit(
+            X, [s.result for s in rows], feature_names=names, meta=meta
+        )
+
+    # ------------------------------------------------------------------ predict
+    def _check_fitted(self) -> None:
+        if not hasattr(self, "nn_"):
+            raise NotFittedError(
+                "This ConfigLookup is not fitted yet; call fit(X, y), from_store() or load()."
+            )
+
+    def __sklearn_is_fitted__(self) -> bool:
+        return hasattr(self, "nn_")
+
+    def _as_queries(self, X: ArrayLike) -> NDArray[np.float64]:
+        Q = np.asarray(X, dtype=float)
+        if Q.ndim == 1:
+            Q = Q[None]
+        d = len(self.feature_names_)
+        if Q.ndim != 2 or Q.shape[1] != d:
+            raise InvalidInputError(
+                "X", f"shape {np.shape(X)}", f"(n_queries, {d}) values of {self.feature_names_}"
+            )
+        if not np.all(np.isfinite(Q)):
+            raise InvalidInputError("X", "non-finite values", "finite uncontrollable values")
+        return Q
+
+    def kneighbors(self, X: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
+        """Distances ``(n_queries, n_neighbors)`` [m/rad] and sample indices of the nearest."""
+        self._check_fitted()
+        return self.nn_.kneighbors(self._as_queries(X), return_distance=True)
+
+    def predict_index(self, X: ArrayLike) -> NDArray[np.intp]:
+        """Index into ``results_`` of the chosen sample per query row, ``(n_queries,)``."""
+        _, idx = self.kneighbors(X)
+        if idx.shape[1] == 1:
+            return idx[:, 0]
+        scores = np.array([float(r.get("score", -math.inf)) for r in self.results_])
+        # best score among the neighbours; ties go to the nearer sample (argmax takes the first)
+        return idx[np.arange(idx.shape[0]), np.argmax(scores[idx], axis=1)]
+
+    def predict(self, X: ArrayLike) -> list[dict[str, Any]]:
+        """The result dict chosen for each query row of ``X`` ``(n_queries, n_features)``."""
+        return [self.results_[i] for i in self.predict_index(X)]
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path) -> None:
+        """Write the lookup as JSON (atomically: a crash leaves the old file)."""
+        self._check_fitted()
+        p = Path(path)
+        doc = {
+            "format": FORMAT,
+            "format_version": FORMAT_VERSION,
+            "version": __version__,
+            "n_neighbors": int(self.n_neighbors),
+            "feature_names": list(self.feature_names_),
+            "meta": self.meta_,
+            "X": self.X_.tolist(),
+            "results": self.results_,
+        }
+        tmp = p.with_name(p.name + ".tmp")
+        tmp.write_text(json.dumps(doc))
+        tmp.replace(p)
+
+    @classmethod
+    def load(cls, path: str | Path) -> ConfigLookup:
+        """Read a file written by :meth:`save` and rebuild the index."""
+        p = Path(path)
+        if not p.is_file():
+            raise ModelFileError(
+                str(p), "no such lookup file (write one with 'taskcentric toc build')"
+            )
+        try:
+            doc = json.loads(p.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise ModelFileError(str(p), f"not a JSON lookup file ({e})") from None
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+            got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
+            raise ModelFileError(str(p), f"format is {got!r}, expected {FORMAT!r}")
+        if doc.get("format_version") != FORMAT_VERSION:
+            raise ModelFileError(
+                str(p),
+                f"format_version {doc.get('format_version')!r} (written by taskcentric "
+                f"{doc.get('version', '?')}); this taskcentric {__version__} reads "
+                f"{FORMAT_VERSION}; rebuild it with 'taskcentric toc build'",
+            )
+        for field, kind in (
+            ("feature_names", list),
+            ("X", list),
+            ("results", list),
+            ("n_neighbors", int),
+        ):
+            if not isinstance(doc.get(field), kind):
+                raise ModelFileError(str(p), f"field {field!r} is missing or not a {kind.__name__}")
+        if not all(isinstance(r, dict) for r in doc["results"]):
+            raise ModelFileError(str(p), "field 'results' must hold one result object per sample")
+        try:
+            X = np.array(doc["X"], dtype=float).reshape(len(doc["X"]), len(doc["feature_names"]))
+        except (TypeError, ValueError):
+            raise ModelFileError(
+                str(p), f"field 'X' is not a list of {len(doc['feature_names'])}-number rows"
+            ) from None
+        try:
+            return cls(n_neighbors=doc["n_neighbors"]).fit(
+                X, doc["results"], feature_names=doc["feature_names"], meta=doc.get("meta")
+            )
+        except InvalidInputError as e:
+            raise ModelFileError(str(p), str(e)) from None
