@@ -16,9 +16,8 @@ system:
 	bash scripts/install-system-deps.sh
 
 demo: system $(STAMP)
-	mkdir -p out
-	$(VENV)/bin/taskcentric tasks list
-	$(VENV)/bin/taskcentric scene render --env bed --task shaving --out out/scene.png
+	$(VENV)/bin/taskcentric toc optimize --task shaving --env bed --budget paper --out out/shaving
+	$(VENV)/bin/taskcentric toc evaluate --result out/shaving/result.json --trials 200 --json
 
 test: system $(STAMP)
 	$(PY) -m pytest -q
@@ -26,6 +25,7 @@ test: system $(STAMP)
 bench: $(STAMP)
 	mkdir -p out
 	$(PY) benchmarks/bench_reach.py --json out/bench_reach.json
+	$(PY) benchmarks/bench_toc.py --json out/bench_toc.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks

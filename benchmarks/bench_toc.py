@@ -4,8 +4,10 @@
 
 * ``paper`` budget, one task on one core (BLAS threads pinned to 1): wiping the
   mouth and shaving in the robotic bed (wall behind it), two configurations
-  allowed, seed 0; each result evaluated by 200 Monte Carlo trials (error model
-  of dissertation §2.4.2, exact test models).
+  allowed, seeds 0, 1, 2 (the search's outcome depends on the seed: the
+  objective has many near-equal optima of very different robustness); each
+  result evaluated by 200 Monte Carlo trials (error model of dissertation
+  §2.4.2, exact test models).
 * ``quick`` budget: the same two tasks.
 * online query: a 1-NN lookup built by the offline sweep (quick budget, 3 x 3
   samples of the person's position on the bed) queried 2000 times at random
@@ -86,11 +88,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--budgets", default="paper,quick")
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seeds", default="0,1,2", help="paper-budget runs repeated per seed")
     ap.add_argument("--no-query", action="store_true")
     ap.add_argument("--json", help="write the figures here")
     args = ap.parse_args(argv)
-    rows = [run_task(t, args.env, b, args.trials, args.seed)
-            for b in args.budgets.split(",") for t in args.tasks.split(",")]
+    rows = []
+    for b in args.budgets.split(","):
+        seeds = [int(x) for x in args.seeds.split(",")] if b == "paper" else [args.seed]
+        for t in args.tasks.split(","):
+            rows += [run_task(t, args.env, b, args.trials, sd) for sd in seeds]
     out = {"runs": rows, "version": __version__, "seed": args.seed,
            "python": sys.version.split()[0]}
     if not args.no_query:

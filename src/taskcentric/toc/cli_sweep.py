@@ -116,6 +116,14 @@ def cmd_build(args: argparse.Namespace) -> int:
                 file=sys.stderr,
             )
             return 130
+        if report.failed and not any(k in store for k in report.keys):
+            f0 = report.failed[0]
+            print(
+                f"taskcentric: all {len(report.failed)} samples failed; first ({f0.key}): "
+                f"{f0.message}",
+                file=sys.stderr,
+            )
+            return 1
         lookup = ConfigLookup.from_store(store, keys=report.keys)
     lookup.save(args.out)
     stats = summarize_scores(lookup.results_)

@@ -138,9 +138,17 @@ def render_configs_png(
         if seq is not None and len(seq) != len(cs):
             raise InvalidInputError(name, list(seq), f"one entry per configuration ({len(cs)})")
     images, captions = [], []
+    from taskcentric.reach import ReachEvaluator
+
+    evaluator = ReachEvaluator(scene, task.arm)
     for i, c in enumerate(cs):
         scene.configure(c, arm=task.arm)
         goals = scene.goals_world(task)
+        # show the arm at the best solution of the first goal it reaches (as Fig. 2.7)
+        res = evaluator.evaluate_world(goals)
+        if res.reached.any():
+            k = int(np.flatnonzero(res.reached)[0])
+            scene.data.qpos[scene.arm_qpos_adr[task.arm]] = res.q[k]
         images.append(
             render_scene(
                 scene, goals_world=goals, width=width, height=height, view=config_view(scene, goals)

@@ -115,7 +115,11 @@ class TocSearch:
         settings: SearchSettings | None = None,
         seed: int = 0,
         progress: Callable[[int, str], None] | None = None,
+        pair_start: str = "sides",
     ) -> None:
+        if pair_start not in ("sides", "singles"):
+            raise InvalidInputError("pair_start", pair_start, choices=("sides", "singles"))
+        self.pair_start = pair_start
         self.scorer = scorer
         self.scene = scorer.scene
         self.names = controllable_names(self.scene)
@@ -180,7 +184,8 @@ class TocSearch:
         stop: dict[str, object] = {}
         popsize = self.settings.popsize
         evals_start = self.evaluations
-        seed = self.seed * 1000 + sum(ord(c) for c in label)
+        # each run its own stream, derived from the search seed and the run's label
+        seed = (self.seed * 1000 + sum(ord(c) for c in label)) % (2**31 - 1) + 1
         for attempt in range(self.settings.restarts + 1):
             opts = cma.CMAOptions()
             opts.set(
@@ -257,7 +262,11 @@ class TocSearch:
             runs.append(rep)
             candidates.append((sc, self.decode(rep.x)))
         if max_configs >= 2 and len(means) >= 1:
-            pair0 = np.concatenate([means[0], means[-1] if len(means) > 1 else means[0]])
+            if self.pair_start == "singles" and len(runs) >= 2:
+                # warm start: the pair begins where the two sides' single runs ended
+                pair0 = np.concatenate([np.asarray(runs[0].x), np.asarray(runs[-1].x)])
+            else:  # the original: one configuration initialised on each side
+                pair0 = np.concatenate([means[0], means[-1] if len(means) > 1 else means[0]])
             rep, sc = self.run(pair0, "pair")
             runs.append(rep)
             configs = self.decode(rep.x)

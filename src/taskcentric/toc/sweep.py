@@ -77,7 +77,9 @@ def sample_key(sample: Mapping[str, float]) -> str:
 def sample_seed(seed: int, key: str) -> int:
     """The optimizer seed of one sample, from the run seed and the sample key."""
     digest = hashlib.sha256(f"{seed}:{key}".encode()).digest()
-    return int.from_bytes(digest[:4], "little") & 0x7FFF_FFFF
+    # below 10**6: the search derives its CMA-ES seeds as seed * 1000 + ..., which
+    # pycma hands to numpy's legacy seeding (< 2**32)
+    return int.from_bytes(digest[:8], "little") % 1_000_000
 
 
 def sample_uncontrollable(scene: Scene, n: int, seed: int = 0) -> list[dict[str, float]]:
@@ -282,15 +284,15 @@ def _run_jobs(
         # reached on normal exit, on Ctrl-C and when the caller stops iterating
         for fut in futures:
             fut.cancel()
-        executor.shutdown(wait=False, cancel_futures=True)
         close()
 
 
 def _make_executor(workers: int, scheduler: str | None) -> tuple[Executor, Callable[[], None]]:
+    """The executor and how to stop it without waiting for work still running."""
     if scheduler is None:
         # spawn, not fork: MuJoCo and BLAS threads in the parent do not survive a fork
         pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-        return pool, lambda: None
+        return pool, lambda: pool.shutdown(wait=False, cancel_futures=True)
     try:
         from distributed import Client
     except ImportError:
@@ -301,7 +303,13 @@ def _make_executor(workers: int, scheduler: str | None) -> tuple[Executor, Calla
         raise InvalidInputError(
             "--scheduler", scheduler, f"a reachable Dask scheduler ({type(e).__name__}: {e})"
         ) from None
-    return client.get_executor(), client.close
+    executor = client.get_executor()
+
+    def stop() -> None:
+        executor.shutdown(wait=False)  # Dask's executor has no cancel_futures
+        client.close()
+
+    return executor, stop
 
 
 def summarize_scores(results: Sequence[Mapping[str, Any]]) -> dict[str, float]:
