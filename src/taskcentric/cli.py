@@ -278,7 +278,8 @@ def _describe(c: dict) -> str:
     text = (f"base x {b['x']:+.3f} m, y {b['y']:+.3f} m, theta {np.degrees(b['theta']):+.1f} deg, "
             f"torso {c['torso']:.3f} m")
     if c.get("bed"):
-        text += f", bed height {c['bed']['height']:.3f} m, head rest {c['bed']['head_rest_deg']:.1f} deg"
+        bed = c["bed"]
+        text += f", bed height {bed['height']:.3f} m, head rest {bed['head_rest_deg']:.1f} deg"
     return text
 
 

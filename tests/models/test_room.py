@@ -13,7 +13,7 @@ from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameErr
 from taskcentric.models import furniture as fu
 from taskcentric.models.room import add_room, list_rooms, load_room, support_for
 
-BUILT_INS = ["bed", "bed_no_wall", "bedroom_home", "wheelchair"]
+BUILT_INS = ["bed", "bed_fixed", "bed_no_wall", "bedroom_home", "wheelchair"]
 
 
 def _build(room, inflate_m):
@@ -301,7 +301,7 @@ def test_placed_on_must_name_an_earlier_table(tmp_path):
 
 
 def test_unknown_room_name_lists_the_built_ins():
-    with pytest.raises(UnknownNameError, match=r"room = 'kitchen' .*bed, bed_no_wall"):
+    with pytest.raises(UnknownNameError, match=r"room = .kitchen. .*bed, bed_fixed, bed_no_wall"):
         load_room("kitchen")
 
 
