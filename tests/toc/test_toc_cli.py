@@ -1,4 +1,4 @@
-"""`taskcentric toc optimize / evaluate / compare`: the result contract, pictures, reproducibility."""
+"""`taskcentric toc optimize` and `evaluate`: the result contract, pictures, reproducibility."""
 
 import json
 
