@@ -57,6 +57,7 @@ class ReachCase:
     qpos: FloatArray
     torso: float
     base_T_goals: FloatArray
+    world_T_base: FloatArray | None = None
 
 
 class ReachEvaluator:
@@ -94,6 +95,7 @@ class ReachEvaluator:
         self.fine_solver = fine_solver
         self.lower, self.upper = self.kin.arm.limits("soft")
         self.check_collisions = check_collisions
+        self._geom_ids, self._geom_link, self._link_T_geom = scene.arm_geom_layout(self.arm)
 
     def case(self, world_T_goals: FloatArray) -> ReachCase:
         """Snapshot the scene's current configuration with goals given in the world."""
@@ -113,10 +115,11 @@ class ReachEvaluator:
         T = np.concatenate([c.base_T_goals for c in cases])
         torso = np.repeat([c.torso for c in cases], sizes)
         owner = np.repeat(np.arange(len(cases)), sizes)
+        W = np.stack([self._world_T_base(c) for c in cases])[owner]
         saved = self.scene.data.qpos.copy()
         try:
             flat = self._evaluate(
-                T, torso, owner, lambda k: self.scene.begin_arm_checks(self.arm, cases[k].qpos)
+                T, torso, owner, lambda k: self.scene.begin_arm_checks(self.arm, cases[k].qpos), W
             )
         finally:
             self.scene.data.qpos[:] = saved
@@ -159,19 +162,37 @@ class ReachEvaluator:
                 torso,
                 np.zeros(n, dtype=np.int64),
                 lambda k: self.scene.begin_arm_checks(self.arm),
+                np.broadcast_to(self.scene.world_T_base(), (n, 4, 4)),
             )
         finally:
             self.scene.data.qpos[adr] = saved
             mujoco.mj_kinematics(self.scene.model, self.scene.data)
 
+    def _world_T_base(self, case: ReachCase) -> FloatArray:
+        if case.world_T_base is not None:
+            return case.world_T_base
+        saved = self.scene.data.qpos.copy()
+        self.scene.data.qpos[:] = case.qpos
+        mujoco.mj_kinematics(self.scene.model, self.scene.data)
+        W = self.scene.world_T_base()
+        self.scene.data.qpos[:] = saved
+        mujoco.mj_kinematics(self.scene.model, self.scene.data)
+        return W
+
     def _evaluate(
-        self, base_T_goals: FloatArray, torso: FloatArray, owner: NDArray[np.int64], enter
+        self,
+        base_T_goals: FloatArray,
+        torso: FloatArray,
+        owner: NDArray[np.int64],
+        enter,
+        world_T_base: FloatArray,
     ) -> ReachResult:
-        res = self._pass(self.solver, base_T_goals, torso, owner, enter)
+        res = self._pass(self.solver, base_T_goals, torso, owner, enter, world_T_base)
         if self.fine_solver is None or res.reached.all():
             return res
         todo = np.flatnonzero(~res.reached)
-        fine = self._pass(self.fine_solver, base_T_goals[todo], torso[todo], owner[todo], enter)
+        fine = self._pass(self.fine_solver, base_T_goals[todo], torso[todo], owner[todo], enter,
+                          world_T_base[todo])
         reached, jl, q = res.reached.copy(), res.jlwki.copy(), res.q.copy()
         n_sol, checks = res.n_solutions.copy(), res.checks_per_goal.copy()
         reached[todo] = fine.reached
@@ -188,9 +209,14 @@ class ReachEvaluator:
         torso: FloatArray,
         owner: NDArray[np.int64],
         enter,
+        world_T_base: FloatArray,
     ) -> ReachResult:
         """One sweep: IK, JLWKI, then per goal (grouped by ``owner``, whose scene state
-        ``enter(owner)`` loads) collision checks in decreasing JLWKI until one is free."""
+        ``enter(owner)`` loads) collision checks in decreasing JLWKI until one is free.
+
+        The arm's collision geoms are placed for every candidate at once by batched
+        forward kinematics (``world_T_base`` per goal), so a check is one
+        ``mj_collision`` call with no kinematics."""
         n = base_T_goals.shape[0]
         ik = solver.solve(base_T_goals, torso)
         reached = np.zeros(n, dtype=bool)
@@ -212,7 +238,13 @@ class ReachEvaluator:
             best[goals] = sc[first]
             q_best[goals] = qs[first]
             return ReachResult(reached, best, q_best, counts, 0, checks)
-        hits = self.scene.arm_hits
+        # world poses of the arm's collision geoms for every candidate: (N, k, 4, 4)
+        links = self.kin.link_poses(torso[gi], qs)[:, self._geom_link]
+        G = world_T_base[gi][:, None] @ links @ self._link_T_geom
+        gpos = G[:, :, :3, 3]
+        gmat = G[:, :, :3, :3].reshape(G.shape[0], G.shape[1], 9)
+        ids = self._geom_ids
+        hits = self.scene.arm_hits_posed
         current = None
         for g in goals[np.argsort(owner[goals], kind="stable")]:
             if owner[g] != current:
@@ -220,7 +252,7 @@ class ReachEvaluator:
                 enter(current)
             for i in range(starts[g], starts[g + 1]):
                 checks[g] += 1
-                if not hits(qs[i]):
+                if not hits(ids, gpos[i], gmat[i]):
                     reached[g] = True
                     best[g] = sc[i]
                     q_best[g] = qs[i]

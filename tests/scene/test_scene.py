@@ -141,3 +141,26 @@ def test_wall_blocks_a_base_behind_the_bed(exact):
     no_wall = Scene("bed_no_wall", variant="exact")
     no_wall.configure({"base_x": 0.11, "base_y": 1.2, "base_theta": 0.0})
     assert not no_wall.robot_in_collision()
+
+
+def test_posed_collision_checks_equal_kinematic_ones(inflated):
+    """The batched evaluator places the arm's geoms by its own forward kinematics and
+    skips MuJoCo's; the verdicts must be the same, contact for contact."""
+    from taskcentric.models.robot import ArmKinematics
+
+    scene = inflated
+    scene.configure({"base_x": 0.8, "base_y": -0.85, "base_theta": 0.3, "torso": 0.15,
+                     "bed/head_rest": 0.6, "bed/height": 0.1})
+    kin = ArmKinematics(scene.robot, "left")
+    lo, hi = kin.arm.limits("soft")
+    rng = np.random.default_rng(8)
+    Q = rng.uniform(np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi),
+                    (400, 7))
+    ref = scene.arm_collides(Q)
+    ids, link, local = scene.arm_geom_layout("left")
+    G = scene.world_T_base()[None, None] @ kin.link_poses(scene.values["torso"], Q)[:, link] @ local
+    scene.begin_arm_checks("left")
+    posed = np.array([scene.arm_hits_posed(ids, g[:, :3, 3], g[:, :3, :3].reshape(-1, 9))
+                      for g in G])
+    assert ref.any() and (~ref).any()
+    np.testing.assert_array_equal(posed, ref)

@@ -328,6 +328,22 @@ class ArmKinematics:
         tool = p + R @ self._tool
         return tool, R, joint_pos, joint_axis
 
+    def link_poses(self, torso: float | FloatArray, q: FloatArray) -> FloatArray:
+        """``base_T_link`` ``(n, n_joints, 4, 4)``: the frame each joint moves, batched."""
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        n = q.shape[0]
+        t = np.broadcast_to(np.asarray(torso, dtype=float), (n,))
+        p = self._torso_origin + t[:, None] * self._torso_axis
+        R = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+        out = np.zeros((n, self.n_joints, 4, 4))
+        out[:, :, 3, 3] = 1.0
+        for i in range(self.n_joints):
+            p = p + R @ self._origins[i]
+            R = R @ _axis_angle(self._axes[i], q[:, i])
+            out[:, i, :3, :3] = R
+            out[:, i, :3, 3] = p
+        return out
+
     def fk(self, torso: float | FloatArray, q: FloatArray) -> FloatArray:
         """``base_T_tool`` ``(n, 4, 4)`` for joint values ``q`` ``(n, n_joints)`` [rad]."""
         tool, R, _, _ = self._chain(torso, q)

@@ -381,6 +381,38 @@ class Scene:
         self._set_mode(side, self._reachable_obstacles(side))
         self._check_adr = self.arm_qpos_adr[side]
 
+    def arm_geom_layout(self, side: str) -> tuple[NDArray[np.int64], NDArray[np.int64],
+                                                   FloatArray]:
+        """The arm's collision geoms: ids ``(k,)``, the arm link (joint index) each rides
+        on ``(k,)``, and their poses in that link ``link_T_geom`` ``(k, 4, 4)``."""
+        m = self.model
+        links = {f"{ROBOT_PREFIX}{j.name.removesuffix('_joint')}_link": i
+                 for i, j in enumerate(self.robot.arm(side).joints)}
+        ids, owner, local = [], [], []
+        for g in np.flatnonzero(self._collidable & (self._arm_of == side)):
+            body = m.body(int(m.geom_bodyid[g])).name
+            T = np.eye(4)
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, m.geom_quat[g])
+            T[:3, :3] = R.reshape(3, 3)
+            T[:3, 3] = m.geom_pos[g]
+            ids.append(int(g))
+            owner.append(links[body])
+            local.append(T)
+        return np.array(ids), np.array(owner), np.array(local)
+
+    def arm_hits_posed(self, geom_ids: NDArray[np.int64], xpos: FloatArray,
+                       xmat: FloatArray) -> bool:
+        """Like :meth:`arm_hits`, with the arm's collision geoms already placed: world
+        positions ``xpos`` ``(k, 3)`` and rotations ``xmat`` ``(k, 9)`` of ``geom_ids``
+        (from batched forward kinematics), so no per-check kinematics is run. The rest
+        of the scene is as :meth:`begin_arm_checks` left it."""
+        d = self.data
+        d.geom_xpos[geom_ids] = xpos
+        d.geom_xmat[geom_ids] = xmat
+        mujoco.mj_collision(self.model, d)
+        return bool(d.ncon > 0)
+
     def arm_hits(self, q: FloatArray) -> bool:
         """Whether the prepared arm at joint values ``q`` ``(7,)`` touches anything."""
         d = self.data

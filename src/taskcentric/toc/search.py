@@ -10,8 +10,13 @@ x, torso and furniture at the middle of their bounds, and the base on each
 side of the bed or chair (the room's ``robot.initial``).
 
 The search for a task runs one single configuration from each side and, when
-two are allowed, a pair initialised one on each side; it keeps the best set,
-and reports the score of each run and of each subset of the pair.
+two are allowed, a pair initialised one on each side (the original,
+``pair_start="sides"``); ``"singles"`` starts the pair where the two single runs
+ended and ``"both"`` runs both pairs. The pair landscape has many near-equal
+optima of very different robustness; measured on shaving (seeds 0-2), the
+second start adds 25-40 s and raised the score in the fourth decimal without
+making the Monte Carlo success more reliable, so the default is the original.
+It keeps the best set, and reports the score of each run and of each subset.
 """
 
 from __future__ import annotations
@@ -117,8 +122,8 @@ class TocSearch:
         progress: Callable[[int, str], None] | None = None,
         pair_start: str = "sides",
     ) -> None:
-        if pair_start not in ("sides", "singles"):
-            raise InvalidInputError("pair_start", pair_start, choices=("sides", "singles"))
+        if pair_start not in ("sides", "singles", "both"):
+            raise InvalidInputError("pair_start", pair_start, choices=("sides", "singles", "both"))
         self.pair_start = pair_start
         self.scorer = scorer
         self.scene = scorer.scene
@@ -262,15 +267,19 @@ class TocSearch:
             runs.append(rep)
             candidates.append((sc, self.decode(rep.x)))
         if max_configs >= 2 and len(means) >= 1:
-            if self.pair_start == "singles" and len(runs) >= 2:
+            starts = []
+            if self.pair_start in ("sides", "both"):  # the original: one config per side
+                starts.append(("pair", np.concatenate(
+                    [means[0], means[-1] if len(means) > 1 else means[0]])))
+            if self.pair_start in ("singles", "both") and len(runs) >= 2:
                 # warm start: the pair begins where the two sides' single runs ended
-                pair0 = np.concatenate([np.asarray(runs[0].x), np.asarray(runs[-1].x)])
-            else:  # the original: one configuration initialised on each side
-                pair0 = np.concatenate([means[0], means[-1] if len(means) > 1 else means[0]])
-            rep, sc = self.run(pair0, "pair")
-            runs.append(rep)
-            configs = self.decode(rep.x)
-            candidates.append((sc, [configs[i] for i in sc.used]))
+                starts.append(("pair_from_singles", np.concatenate(
+                    [np.asarray(runs[0].x), np.asarray(runs[1].x)])))
+            for label, pair0 in starts:
+                rep, sc = self.run(pair0, label)
+                runs.append(rep)
+                configs = self.decode(rep.x)
+                candidates.append((sc, [configs[i] for i in sc.used]))
         # the best set; ties go to fewer configurations (earlier candidates)
         best_sc, best_cfg = max(candidates, key=lambda c: c[0].score)
         singles = [c for c in candidates if len(c[1]) == 1]
