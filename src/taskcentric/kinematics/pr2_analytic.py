@@ -159,24 +159,8 @@ def solve_all_branches(
     rows = tuple(Rt[:, None, i, :] for i in range(3))  # each (n, 1, 3)
     rows = _rows_rz_t(c1[:, None], s1[:, None], rows)  # (n, m, 3)
     rows = tuple(r[:, :, None, None, :] for r in rows)
-    rows = _rows_ry_t(np.cos(q2)[..., None], np.sin(q2)[..., None], rows)
-    rows = _rows_rx_t(np.cos(q3)[..., None], np.sin(q3)[..., None], rows)
-    rows = _rows_ry_t(c4[..., None, None], s4[..., None, None], rows)  # (n, m, 2, 2, 3)
-    r00, r01, r02 = rows[0][..., 0], rows[0][..., 1], rows[0][..., 2]
-    r10, r11 = rows[1][..., 0], rows[1][..., 1]
-    r20, r21 = rows[2][..., 0], rows[2][..., 1]
-    # R = [[c6, s6 s7, s6 c7], [s5 s6, ., .], [-c5 s6, ., .]]; wrist branch w: (..., 2).
-    w = np.array([1.0, -1.0])
-    s6_abs = np.hypot(r10, r20)[..., None]
-    q6 = np.arctan2(s6_abs * w, r00[..., None])
-    singular = s6_abs < _EPS_WRIST
-    # At s6 = 0 only q5 +/- q7 is defined; like ikfast, put it all in q5 and set q7 = 0.
-    q5 = np.where(
-        singular,
-        np.arctan2(r21, r11)[..., None],
-        np.arctan2(w * r10[..., None], -w * r20[..., None]),
-    )
-    q7 = np.where(singular, 0.0, np.arctan2(w * r01[..., None], w * r02[..., None]))
+    q5, q6, q7 = _wrist(rows, q2[..., None], q3[..., None], c4[..., None, None],
+                        s4[..., None, None])  # (n, m, 2, 2, 2)
 
     shape = q6.shape  # (n, m, 2, 2, 2)
     q = np.empty(shape + (7,))
@@ -193,7 +177,13 @@ def solve_all_branches(
 
 
 def _wrist(rows, q2, q3, c4, s4):
-    """Wrist angles from the target rotation's rows already turned into the pan frame."""
+    """Wrist angles of both branches from the target rotation's rows already turned
+    into the pan frame: R_x(q5) R_y(q6) R_x(q7) = (R_z(q1) R_y(q2) R_x(q3) R_y(q4))^T R.
+
+    ``R = [[c6, s6 s7, s6 c7], [s5 s6, ., .], [-c5 s6, ., .]]``; the last axis of
+    the results is the wrist branch (sign of s6). At s6 = 0 only q5 +/- q7 is
+    defined; like ikfast, all of it goes into q5 and q7 = 0.
+    """
     rows = _rows_ry_t(np.cos(q2), np.sin(q2), rows)
     rows = _rows_rx_t(np.cos(q3), np.sin(q3), rows)
     rows = _rows_ry_t(c4, s4, rows)
