@@ -11,12 +11,14 @@ side of the bed or chair (the room's ``robot.initial``).
 
 The search for a task runs one single configuration from each side and, when
 two are allowed, a pair initialised one on each side (the original,
-``pair_start="sides"``); ``"singles"`` starts the pair where the two single runs
-ended and ``"both"`` runs both pairs. The pair landscape has many near-equal
-optima of very different robustness; measured on shaving (seeds 0-2), the
-second start adds 25-40 s and raised the score in the fourth decimal without
-making the Monte Carlo success more reliable, so the default is the original.
-It keeps the best set, and reports the score of each run and of each subset.
+``pair_start="sides"``, the default). ``"auto"`` adds a second pair started
+where the two single runs ended when the first pair leaves goals unreached,
+``"singles"`` runs only that one and ``"both"`` always runs both. The pair
+landscape has many near-equal optima of very different robustness; measured on
+shaving with seed 0, ``auto`` turned 7 of 8 goals into 8 of 8 (score 0.9032 ->
+1.0335) but took 69 s instead of 42 s and its Monte Carlo success was 41.5 %,
+so the default stays the original. It keeps the best set, and reports the score
+of each run and of each subset.
 """
 
 from __future__ import annotations
@@ -122,8 +124,9 @@ class TocSearch:
         progress: Callable[[int, str], None] | None = None,
         pair_start: str = "sides",
     ) -> None:
-        if pair_start not in ("sides", "singles", "both"):
-            raise InvalidInputError("pair_start", pair_start, choices=("sides", "singles", "both"))
+        if pair_start not in ("sides", "singles", "both", "auto"):
+            raise InvalidInputError("pair_start", pair_start,
+                                    choices=("sides", "singles", "both", "auto"))
         self.pair_start = pair_start
         self.scorer = scorer
         self.scene = scorer.scene
@@ -178,7 +181,7 @@ class TocSearch:
         return [dict(zip(self.names, x[k * d : (k + 1) * d].tolist())) for k in range(len(x) // d)]
 
     # ----------------------------------------------------------------- one run
-    def run(self, x0: FloatArray, label: str) -> tuple[RunReport, SetScore]:
+    def run(self, x0: FloatArray, label: str, sigma0: float = 1.0) -> tuple[RunReport, SetScore]:
         """One CMA-ES run (plus restarts with doubled population if not converged)."""
         n_configs = len(x0) // len(self.names)
         lower = np.tile(self.lower, n_configs)
@@ -217,7 +220,7 @@ class TocSearch:
                     ),
                 }
             )
-            es = cma.CMAEvolutionStrategy(np.asarray(x0, dtype=float).tolist(), 1.0, opts)
+            es = cma.CMAEvolutionStrategy(np.asarray(x0, dtype=float).tolist(), sigma0, opts)
             while not es.stop():
                 X = es.ask()
                 XS = [np.clip(x, lower, upper) for x in X]
@@ -267,16 +270,24 @@ class TocSearch:
             runs.append(rep)
             candidates.append((sc, self.decode(rep.x)))
         if max_configs >= 2 and len(means) >= 1:
-            starts = []
-            if self.pair_start in ("sides", "both"):  # the original: one config per side
-                starts.append(("pair", np.concatenate(
-                    [means[0], means[-1] if len(means) > 1 else means[0]])))
-            if self.pair_start in ("singles", "both") and len(runs) >= 2:
-                # warm start: the pair begins where the two sides' single runs ended
-                starts.append(("pair_from_singles", np.concatenate(
-                    [np.asarray(runs[0].x), np.asarray(runs[1].x)])))
-            for label, pair0 in starts:
-                rep, sc = self.run(pair0, label)
+            # the original's pair: one configuration initialised on each side
+            pair0 = np.concatenate([means[0], means[-1] if len(means) > 1 else means[0]])
+            starts = [("pair", pair0, 1.0)] if self.pair_start in ("sides", "both", "auto") else []
+            if self.pair_start == "singles":
+                starts = []
+            for label, x0, sigma0 in starts:
+                rep, sc = self.run(x0, label, sigma0)
+                runs.append(rep)
+                configs = self.decode(rep.x)
+                candidates.append((sc, [configs[i] for i in sc.used]))
+            best_reach = max(c[0].reachability for c in candidates)
+            warm = self.pair_start in ("singles", "both") or (
+                self.pair_start == "auto" and best_reach < 1.0)
+            if warm and len(runs) >= 2:
+                # a second pair started where the two sides' single runs ended, with a
+                # smaller step: a restart for when the first left goals unreached
+                x0 = np.concatenate([np.asarray(runs[0].x), np.asarray(runs[1].x)])
+                rep, sc = self.run(x0, "pair_from_singles", 0.5)
                 runs.append(rep)
                 configs = self.decode(rep.x)
                 candidates.append((sc, [configs[i] for i in sc.used]))
