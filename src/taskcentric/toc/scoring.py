@@ -122,7 +122,8 @@ class TocScorer:
             base_xy = np.array([config["base_x"], config["base_y"]])
             st = {"best_h": -np.inf, "status": "unreached", "ok": False}
             for b in self.free_grid:
-                values = {**config, **self.uncontrollable, **dict(zip(self.free_names, b))}
+                # a configuration's own uncontrollable values (robust scoring) win
+                values = {**self.uncontrollable, **config, **dict(zip(self.free_names, b))}
                 self.scene.configure(values, arm=self.arm)
                 goals = self.scene.goals_world(self.task)
                 d = float(np.linalg.norm(goals[:, :2, 3] - base_xy, axis=1).min())
@@ -205,3 +206,4 @@ def controllable_names(scene: Scene) -> list[str]:
         if p.role == "controllable" and n not in ROBOT_PARAMETERS
     ]
     return list(ROBOT_PARAMETERS) + furn
+
