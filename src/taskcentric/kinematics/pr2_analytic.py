@@ -277,9 +277,10 @@ def solve_roll_branches(
 class Pr2AnalyticIK:
     """All in-limit PR2 arm IK solutions, closed form, batched over goals and sweep samples.
 
-    ``sweep="roll"`` (default) sweeps upper-arm roll, ikfast's free joint, and
-    returns exactly ikfast's solutions at the same roll values (tested);
-    ``sweep="pan"`` sweeps shoulder pan instead.
+    ``sweep="roll"`` sweeps upper-arm roll, ikfast's free joint, and returns
+    exactly ikfast's solutions at the same roll values (tested); it is what the
+    package uses (``make_solver("pr2_analytic", ...)``). ``sweep="pan"``, this
+    class's default, sweeps shoulder pan instead.
 
     Args:
         arm: ``"left"`` or ``"right"``.

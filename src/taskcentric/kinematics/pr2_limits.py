@@ -137,8 +137,8 @@ def make_pr2_solver(
 
     Args:
         arm: ``"left"`` or ``"right"``.
-        backend: ``"analytic"`` (vectorized numpy, sweeps shoulder pan) or ``"ikfast"``
-            (``pr2_ikfast``, sweeps upper-arm roll).
+        backend: ``"analytic"`` (vectorized numpy, closed form, sweeps upper-arm
+            roll like ikfast) or ``"ikfast"`` (``pr2_ikfast``, one call per roll value).
         step: spacing of the redundancy sweep [rad].
     """
     arm = check_arm(arm)
@@ -146,7 +146,8 @@ def make_pr2_solver(
     if backend == "analytic":
         from taskcentric.kinematics.pr2_analytic import Pr2AnalyticIK
 
-        return Pr2AnalyticIK(arm, lower, upper, PR2_CONTINUOUS, pan_step=step)
+        return Pr2AnalyticIK(arm, lower, upper, PR2_CONTINUOUS, pan_step=step, refine_step=None,
+                             sweep="roll")
     if backend == "ikfast":
         from taskcentric.kinematics.ikfast_backend import IkfastIK
 
