@@ -18,7 +18,7 @@ whole robot against the environment.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Literal
 
 import mujoco
@@ -36,7 +36,7 @@ from taskcentric.models.robot import (
     arm_joint_names,
     load_robot,
 )
-from taskcentric.spatial import invert_transform, make_transform, rot_z
+from taskcentric.spatial import invert_transform, make_transform
 
 FloatArray = NDArray[np.float64]
 Variant = Literal["optimization", "exact"]
@@ -197,16 +197,6 @@ class Scene:
 
     def parameter_names(self, role: Role | None = None) -> list[str]:
         return [n for n, p in self.parameters.items() if role is None or p.role == role]
-
-    def with_bounds(self, name: str, bounds: tuple[float, float]) -> None:
-        """Narrow a parameter's bounds (a user or task constraint)."""
-        p = self._param(name)
-        lo, hi = float(bounds[0]), float(bounds[1])
-        if lo > hi:
-            raise InvalidInputError(f"bounds of {name}", bounds, "lower <= upper")
-        self.parameters[name] = replace(
-            p, bounds=(lo, hi), default=float(np.clip(p.default, lo, hi))
-        )
 
     def _param(self, name: str) -> Parameter:
         if name not in self.parameters:
@@ -459,7 +449,3 @@ def _add_lights(spec: mujoco.MjSpec) -> None:
     light.dir = [0.0, 0.0, -1.0]
     light.diffuse = [0.6, 0.6, 0.6]
 
-
-def base_pose_matrix(x: float, y: float, theta: float) -> FloatArray:
-    """``world_T_footprint`` of a planar base pose."""
-    return make_transform((x, y, 0.0), rot_z(theta))
