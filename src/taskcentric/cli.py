@@ -387,6 +387,13 @@ def cmd_toc_compare(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------- parser
 
 
+def _room_person_args(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("--env", default="bed", help="room (bed, bed_fixed, bed_no_wall, wheelchair)")
+    sp.add_argument("--env-file", help="a room file instead of --env")
+    sp.add_argument("--person", default="male_50th", help="built-in person (male_50th, ...)")
+    sp.add_argument("--person-file", help="a person file instead of --person")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="taskcentric", description=__doc__.splitlines()[0])
     p.add_argument("--version", action="version", version=f"taskcentric {__version__}")
@@ -428,10 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
     ssub = scene.add_subparsers(dest="scene_command", required=True, parser_class=_Parser)
 
     def scene_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("--env", default="bed", help="room name (bed, bed_no_wall, wheelchair)")
-        sp.add_argument("--env-file", help="a room file instead of --env")
-        sp.add_argument("--person", default="male_50th", help="person name")
-        sp.add_argument("--person-file", help="a person file instead of --person")
+        _room_person_args(sp)
         sp.add_argument("--robot", default="pr2", help="robot name or file")
         sp.add_argument("--variant", choices=("optimization", "exact"), default="exact")
 
@@ -458,10 +462,7 @@ def build_parser() -> argparse.ArgumentParser:
     def task_args(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("--task", default="wiping_mouth", help="built-in task name")
         sp.add_argument("--task-file", help="a task file instead of --task")
-        sp.add_argument("--env", default="bed", help="room (bed, bed_no_wall, wheelchair)")
-        sp.add_argument("--env-file", help="a room file instead of --env")
-        sp.add_argument("--person", default="male_50th", help="built-in person")
-        sp.add_argument("--person-file", help="a person file instead of --person")
+        _room_person_args(sp)
         sp.add_argument("--budget", choices=("quick", "paper"), default="paper")
         sp.add_argument("--max-configs", type=int, default=2, help="1 or 2")
         sp.add_argument("--seed", type=int, default=0)
