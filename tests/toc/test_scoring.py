@@ -111,3 +111,16 @@ def test_batched_scoring_equals_one_at_a_time(scorer):
         one = scorer.score_config(c)
         np.testing.assert_array_equal(one.reached, b.reached)
         np.testing.assert_allclose(one.manip, b.manip)
+
+
+def test_both_arms_mirror_each_other():
+    """The bed scene is left-right symmetric for face tasks: the right arm's best
+    configuration mirrors the left arm's (y sign flipped), with the same score."""
+    from taskcentric.toc.api import optimize
+
+    left = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="left", seed=0)
+    right = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="right", seed=0)
+    assert left["reachability"] == right["reachability"] == 1.0
+    assert right["score"] == pytest.approx(left["score"], abs=2e-3)
+    assert left["configs"][0]["base"]["y"] * right["configs"][0]["base"]["y"] < 0
+    assert right["arm"] == "right"
