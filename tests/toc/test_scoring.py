@@ -114,13 +114,19 @@ def test_batched_scoring_equals_one_at_a_time(scorer):
 
 
 def test_both_arms_mirror_each_other():
-    """The bed scene is left-right symmetric for face tasks: the right arm's best
-    configuration mirrors the left arm's (y sign flipped), with the same score."""
+    """The bed scene is left-right symmetric for face tasks: with the right arm the
+    best configuration is the mirror image (the bed on the robot's right instead of
+    its left), with the same score."""
     from taskcentric.toc.api import optimize
 
     left = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="left", seed=0)
     right = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="right", seed=0)
     assert left["reachability"] == right["reachability"] == 1.0
     assert right["score"] == pytest.approx(left["score"], abs=2e-3)
-    assert left["configs"][0]["base"]["y"] * right["configs"][0]["base"]["y"] < 0
+    def bed_on_robots_left(result):
+        b = result["configs"][0]["base"]
+        robot_left = np.array([-np.sin(b["theta"]), np.cos(b["theta"])])
+        return float(robot_left @ np.array([0.0, -np.sign(b["y"])])) > 0.9
+
+    assert bed_on_robots_left(left) and not bed_on_robots_left(right)
     assert right["arm"] == "right"
