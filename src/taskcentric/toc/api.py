@@ -8,6 +8,7 @@ can be shipped to a worker process or a Dask cluster.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Mapping
 from typing import Any
@@ -41,8 +42,14 @@ def optimize(
     uncontrollable: Mapping[str, float] | None = None,
     progress: Callable[[int, str], None] | None = None,
     scene: Scene | None = None,
+    objective: str = "toc",
+    capability_map=None,
+    target: float | None = None,
 ) -> dict[str, Any]:
     """Choose configurations for ``task`` in room ``env``; returns the result dict.
+
+    ``objective``/``capability_map``/``target`` select a baseline's objective (see
+    :class:`~taskcentric.toc.scoring.TocScorer`) and an early-stop score.
 
     ``task``/``env``/``person`` are built-in names or file paths. ``bounds`` narrow
     parameters (user constraints, on top of the task's own, e.g. feeding's head
@@ -67,9 +74,10 @@ def optimize(
                 del all_bounds[k]
             else:
                 raise InvalidInputError("bound on", k, choices=controllable)
-    scorer = TocScorer(scene, spec, uncontrollable=uncontrollable, arm=arm)
-    search = TocSearch(scorer, bounds=all_bounds, settings=SearchSettings.for_budget(budget),
-                       seed=seed, progress=progress)
+    scorer = TocScorer(scene, spec, uncontrollable=uncontrollable, arm=arm, objective=objective,
+                       capability_map=capability_map)
+    settings = dataclasses.replace(SearchSettings.for_budget(budget), target=target)
+    search = TocSearch(scorer, bounds=all_bounds, settings=settings, seed=seed, progress=progress)
     res = search.search(max_configs)
     return {
         "task": spec.name,
@@ -83,6 +91,7 @@ def optimize(
         "seed": seed,
         "version": __version__,
         "budget": budget,
+        "objective": objective,
         "n_configs": len(res.configs),
         "reason": res.reason,
         "arm": scorer.arm,

@@ -33,11 +33,13 @@ from numpy.typing import NDArray
 from taskcentric.errors import InvalidInputError
 from taskcentric.models.scene import ROBOT_PARAMETERS, Scene
 from taskcentric.reach import ReachEvaluator
+from taskcentric.spatial import invert_transform
 from taskcentric.tasks.spec import TaskSpec
 
 FloatArray = NDArray[np.float64]
 
 ALPHA = 1.0
+OBJECTIVES = ("toc", "reach", "capability_map", "capability_map_collision")
 FAR_M = 1.25  # a base farther than this (horizontally) from every goal reaches none
 
 
@@ -55,6 +57,11 @@ class ConfigScore:
     manip: FloatArray
     heuristic: float
     status: str  # ok | far | base_collision | unreached
+    value: FloatArray | None = None  # per-goal reach value of a baseline objective
+
+    def goal_values(self) -> FloatArray:
+        """What each goal contributes to the reach term: 1/0, or a baseline's value."""
+        return self.reached.astype(float) if self.value is None else self.value
 
 
 @dataclass(frozen=True)
@@ -78,6 +85,13 @@ class TocScorer:
         uncontrollable: values of the uncontrollable parameters ``h`` (default: nominal).
         arm: which arm (default: the task's).
         step: redundant-joint sweep step [rad].
+        objective: ``toc`` (Eq. 2.10), or a baseline's (dissertation 2.4.2):
+            ``reach`` (the IK-solver baseline: TC-reachability only),
+            ``capability_map`` (mean capability of the goal positions, no IK and no
+            collisions), ``capability_map_collision`` (a goal's capability counts
+            only with a collision-free IK solution).
+        capability_map: the :class:`~taskcentric.evaluation.capability_map.CapabilityMap`
+            the capability objectives look goals up in.
     """
 
     def __init__(
@@ -88,7 +102,16 @@ class TocScorer:
         uncontrollable: Mapping[str, float] | None = None,
         arm: str | None = None,
         step: float = 0.1,
+        objective: str = "toc",
+        capability_map=None,
     ) -> None:
+        if objective not in OBJECTIVES:
+            raise InvalidInputError("objective", objective, choices=OBJECTIVES)
+        if objective.startswith("capability_map") and capability_map is None:
+            raise InvalidInputError("capability_map", None, f"a capability map for {objective}")
+        self.objective = objective
+        self.capability_map = capability_map
+        self.beta = beta if objective == "toc" else (lambda n: 0.0)
         self.scene = scene
         self.task = task
         self.arm = arm or task.arm
@@ -137,8 +160,14 @@ class TocScorer:
                     excess = np.maximum(
                         np.linalg.norm(goals[:, :3, 3] - shoulder, axis=1) - 0.5, 0.0)
                     h, status = -0.5 * float(np.mean(np.minimum(excess, 1.0))) - 0.01, "unreached"
-                    cases.append(self.evaluator.case(goals))
-                    owners.append(k)
+                    if self.objective != "capability_map":
+                        cases.append(self.evaluator.case(goals))
+                        owners.append(k)
+                    if self.capability_map is not None:
+                        base_goals = invert_transform(self.scene.world_T_base()) @ goals
+                        cap = self.capability_map.score(base_goals[:, :3, 3],
+                                                        float(values["torso"]))
+                        st["cap"] = np.maximum(st.get("cap", 0.0), cap)
                 if h > st["best_h"]:
                     st["best_h"], st["status"] = h, status
             per.append(st)
@@ -149,8 +178,14 @@ class TocScorer:
             manip[k] = np.maximum(manip[k], res.jlwki)
         out = []
         for k, st in enumerate(per):
-            status = "ok" if reached[k].any() else ("unreached" if st["ok"] else st["status"])
-            out.append(ConfigScore(reached[k], manip[k], float(st["best_h"]), status))
+            value = None
+            if self.objective == "capability_map":
+                value = np.broadcast_to(st.get("cap", 0.0), (n,)).astype(float)
+            elif self.objective == "capability_map_collision":
+                value = np.where(reached[k], np.broadcast_to(st.get("cap", 0.0), (n,)), 0.0)
+            good = reached[k].any() if value is None else bool(np.any(value > 0))
+            status = "ok" if good else ("unreached" if st["ok"] else st["status"])
+            out.append(ConfigScore(reached[k], manip[k], float(st["best_h"]), status, value))
         return out
 
     # -- sets ---------------------------------------------------------------
@@ -167,13 +202,14 @@ class TocScorer:
         scores = self.score_configs(flat)
         out, i = [], 0
         for cs in sets:
-            out.append(combine(scores[i:i + len(cs)], self.weights))
+            out.append(combine(scores[i:i + len(cs)], self.weights, self.beta))
             i += len(cs)
         return out
 
 
-def combine(per: Sequence[ConfigScore], weights: FloatArray) -> SetScore:
-    """Best subset score of per-configuration results (Eq. 2.10-2.11)."""
+def combine(per: Sequence[ConfigScore], weights: FloatArray, beta_n=beta) -> SetScore:
+    """Best subset score of per-configuration results (Eq. 2.10-2.11); ``beta_n`` is
+    the manipulability weight of a set size (0 for the reach-only baselines)."""
     n = len(per)
     best: tuple[float, float, float, tuple[int, ...]] | None = None
     subset_scores: dict[tuple[int, ...], float] = {}
@@ -181,10 +217,11 @@ def combine(per: Sequence[ConfigScore], weights: FloatArray) -> SetScore:
         for sub in itertools.combinations(range(n), size):
             reached = np.logical_or.reduce([per[i].reached for i in sub])
             manip = np.max([per[i].manip for i in sub], axis=0)
-            pr = float(weights @ reached)
+            value = np.max([per[i].goal_values() for i in sub], axis=0)
+            pr = float(weights @ value)
             pm = float(weights @ (manip * reached))
             if pr > 0:
-                s = ALPHA * pr + beta(size) * pm
+                s = ALPHA * pr + beta_n(size) * pm
             else:
                 s = max(per[i].heuristic for i in sub)
             subset_scores[sub] = s

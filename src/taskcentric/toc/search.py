@@ -58,6 +58,8 @@ class SearchSettings:
     cmean: float = 1.0
     restarts: int = 1  # restarts with doubled population when a run does not converge
     max_evaluations: int = 100_000
+    # stop as soon as a set scores this much (the IK baseline stops at full reach, 1.0)
+    target: float | None = None
 
     @staticmethod
     def for_budget(budget: str) -> SearchSettings:
@@ -212,7 +214,8 @@ class TocSearch:
                         np.where(fixed, upper + 1e-9, upper).tolist(),
                     ],
                     "seed": seed + attempt,
-                    "verbose": -9,
+                    "ftarget": -np.inf if self.settings.target is None else -self.settings.target,
+                "verbose": -9,
                     "verb_log": 0,
                     "verb_disp": 0,
                     "maxfevals": max(

@@ -1,0 +1,1 @@
+"""Baselines and evaluations against which TOC is compared (dissertation Section 2.4)."""
