@@ -384,6 +384,28 @@ def cmd_toc_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce_chapter2(args: argparse.Namespace) -> int:
+    from taskcentric.evaluation.study import run_study
+    from taskcentric.progress import Progress
+
+    envs = [e for e in args.envs.split(",") if e]
+    tasks = [t for t in args.tasks.split(",") if t] if args.tasks else None
+    methods = [m for m in args.methods.split(",") if m]
+    if args.workers < 1:
+        raise InvalidInputError("--workers", args.workers, "1 or more")
+    bar = Progress(None, "chapter 2 study")
+    res = run_study(args.out, envs=envs, tasks=tasks, methods=methods, budget=args.budget,
+                    trials=args.trials, seed=args.seed, workers=args.workers,
+                    scheduler=args.scheduler,
+                    progress=lambda d, n, note: bar.update(d, f"of {n} {note}"))
+    bar.close()
+    for m, p in res.pooled.items():
+        pv = "" if p["p_value_vs_toc"] is None else f", p vs TOC {p['p_value_vs_toc']:.2g}"
+        print(f"{m:<26} success {100 * p['success_rate']:5.1f} % over {p['pairs']} pairs{pv}")
+    print(f"wrote {res.out / 'results.csv'}, {res.out / 'report.md'}")
+    return 0
+
+
 # ---------------------------------------------------------------------------- parser
 
 
@@ -500,6 +522,20 @@ def build_parser() -> argparse.ArgumentParser:
     if cli_sweep is not None:
         cli_sweep.add_build_parser(tsub2)
         cli_sweep.add_query_parser(tsub2)
+
+    rep = sub.add_parser("reproduce", help="reproduce a study of the dissertation")
+    rsub2 = rep.add_subparsers(dest="reproduce_command", required=True, parser_class=_Parser)
+    c2 = rsub2.add_parser("chapter2", help="TOC vs IK solver vs capability maps, Monte Carlo")
+    c2.add_argument("--budget", choices=("quick", "paper"), default="paper")
+    c2.add_argument("--tasks", help="comma-separated tasks (default: the dissertation's)")
+    c2.add_argument("--envs", default="bed,wheelchair")
+    c2.add_argument("--methods", default="toc,ik,capability_map,capability_map_collision")
+    c2.add_argument("--trials", type=int, default=200)
+    c2.add_argument("--seed", type=int, default=0)
+    c2.add_argument("--workers", type=int, default=1)
+    c2.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
+    c2.add_argument("--out", required=True)
+    c2.set_defaults(func=cmd_reproduce_chapter2)
 
     si = ssub.add_parser("info", help="the scene's parameter map")
     scene_args(si)

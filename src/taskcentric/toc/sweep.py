@@ -233,7 +233,7 @@ def run_sweep(
     callback = bar.update if bar is not None else (progress or None)
     computed = 0
     failed: list[SweepFailure] = []
-    outcomes = _run_jobs(jobs, workers, scheduler)
+    outcomes = run_jobs(jobs, workers, scheduler)
     try:
         if todo:
             for done, (key, outcome) in enumerate(outcomes, start=1):
@@ -260,21 +260,27 @@ def run_sweep(
     )
 
 
-def _run_jobs(
-    jobs: Mapping[str, dict[str, Any]], workers: int, scheduler: str | None
+def run_jobs(
+    jobs: Mapping[str, dict[str, Any]],
+    workers: int,
+    scheduler: str | None,
+    fn: Callable[[dict[str, Any]], dict[str, Any]] | None = None,
 ) -> Iterator[tuple[str, dict[str, Any] | BaseException]]:
-    """(key, result or the exception it raised) in the order the jobs finish."""
+    """(key, ``fn(job)`` or the exception it raised) in the order the jobs finish:
+    in-process (``workers=1``), on local processes, or on a Dask cluster. ``fn`` must
+    be importable by name (default: one TOC optimization per job)."""
+    fn = fn or _optimize_job
     if scheduler is None and workers == 1:
         for key, job in jobs.items():
             try:
-                yield key, _optimize_job(job)
+                yield key, fn(job)
             except Exception as e:  # one bad sample must not end the sweep
                 yield key, e
         return
     executor, close = _make_executor(workers, scheduler)
     futures: dict[Future, str] = {}
     try:
-        futures = {executor.submit(_optimize_job, job): key for key, job in jobs.items()}
+        futures = {executor.submit(fn, job): key for key, job in jobs.items()}
         for fut in as_completed(futures):
             try:
                 yield futures[fut], fut.result()

@@ -1,0 +1,258 @@
+"""The Chapter 2 study: TOC against the baselines, by Monte Carlo, in the bed and the chair.
+
+For every (room, task) pair each method chooses configurations for the person
+at the centre of the bed or chair; then ``trials`` Monte Carlo trials with the
+error model of dissertation 2.4.2 on the exact models, the same error draws for
+every method of a pair (the trial seed depends on the room and task only).
+Per pair and pooled, a Wilcoxon rank-sum test (scipy) of each baseline's
+per-trial success against TOC's.
+
+Every finished (room, task, method) is written to an SQLite store at once, so
+an interrupted study resumes where it stopped; jobs run in-process, on local
+processes or on a Dask cluster, like the offline sweep.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from taskcentric import __version__
+from taskcentric.errors import InvalidInputError
+from taskcentric.evaluation.methods import METHODS
+
+BED_TASKS = ("shaving", "feeding", "wiping_mouth", "cleaning_arms", "cleaning_legs",
+             "scratching_upper_arm_left", "scratching_upper_arm_right",
+             "scratching_knee_left", "scratching_knee_right")
+WHEELCHAIR_TASKS = tuple(t for t in BED_TASKS if t != "cleaning_legs")  # none in the original
+CSV_COLUMNS = ("env", "task", "method", "n_configs", "success_rate", "accuracy_mean",
+               "accuracy_std", "p_value_vs_toc", "seconds")
+# resolution [m] and orientations of the capability map per budget (original: 3 cm)
+CMAP_SETTINGS = {"paper": (0.05, 64), "quick": (0.15, 16)}
+
+
+def study_pairs(envs: Sequence[str], tasks: Sequence[str] | None) -> list[tuple[str, str]]:
+    """(room, task) pairs: the dissertation's 9 bed tasks and 8 wheelchair tasks."""
+    from taskcentric.tasks import list_tasks
+
+    known = list_tasks()
+    for t in tasks or ():
+        if t not in known:
+            raise InvalidInputError("--tasks", t, choices=known)
+    pairs = []
+    for env in envs:
+        chair = "wheelchair" in env
+        chosen = list(tasks) if tasks else list(WHEELCHAIR_TASKS if chair else BED_TASKS)
+        pairs += [(env, t) for t in chosen if not (chair and t == "cleaning_legs")]
+    return pairs
+
+
+def pair_seed(seed: int, env: str, task: str) -> int:
+    h = hashlib.sha256(f"{seed}|{env}|{task}".encode()).hexdigest()
+    return int(h[:8], 16) % 1_000_000
+
+
+def run_job(job: dict[str, Any]) -> dict[str, Any]:
+    """One (room, task, method): choose configurations, then Monte Carlo. Picklable."""
+    from taskcentric.evaluation.capability_map import CapabilityMap
+    from taskcentric.evaluation.methods import select
+    from taskcentric.toc.api import evaluate
+
+    cmap = CapabilityMap.load(job["cmap"]) if job.get("cmap") else None
+    t0 = time.perf_counter()
+    result = select(job["method"], job["task"], job["env"], person=job["person"],
+                    budget=job["budget"], seed=job["seed"], capability_map=cmap)
+    seconds = time.perf_counter() - t0
+    mc = evaluate(result, trials=job["trials"], seed=job["mc_seed"])
+    return {"env": job["env"], "task": job["task"], "method": job["method"],
+            "n_configs": result["n_configs"], "success_rate": mc.success_rate,
+            "accuracy_mean": mc.accuracy_mean, "accuracy_std": mc.accuracy_std,
+            "seconds": seconds, "score": result["score"], "configs": result["configs"],
+            "success": [bool(v) for v in mc.success], "accuracy": [float(v) for v in mc.accuracy]}
+
+
+@dataclass
+class StudyResult:
+    rows: list[dict[str, Any]]
+    pooled: dict[str, dict[str, float]]
+    out: Path
+
+
+def run_study(
+    out: str | Path,
+    *,
+    envs: Sequence[str] = ("bed", "wheelchair"),
+    tasks: Sequence[str] | None = None,
+    methods: Sequence[str] = METHODS,
+    budget: str = "paper",
+    trials: int = 200,
+    seed: int = 0,
+    person: str = "male_50th",
+    workers: int = 1,
+    scheduler: str | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
+) -> StudyResult:
+    """Run (or resume) the study into ``out``: store, results.csv, report.md, figures."""
+    from taskcentric.evaluation.capability_map import cached
+    from taskcentric.kinematics.solvers import make_solver
+    from taskcentric.models.robot import ArmKinematics, load_robot
+    from taskcentric.toc.store import ResultStore
+    from taskcentric.toc.sweep import run_jobs
+
+    for m in methods:
+        if m not in METHODS:
+            raise InvalidInputError("--methods", m, choices=METHODS)
+    if "toc" not in methods:
+        raise InvalidInputError("--methods", ",".join(methods), "a list that includes toc")
+    if budget not in CMAP_SETTINGS:
+        raise InvalidInputError("--budget", budget, choices=CMAP_SETTINGS)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = ResultStore(out / "study.sqlite", task="chapter2", env="+".join(envs),
+                        person=person, budget=budget, seed=seed)
+    cmap_path = None
+    if any(m.startswith("capability_map") for m in methods):
+        kin = ArmKinematics(load_robot("pr2"), "left")
+        res, n_or = CMAP_SETTINGS[budget]
+        cmap = cached(kin, make_solver("pr2_analytic", kin, 0.1), out / "cache",
+                      resolution=res, n_orientations=n_or)
+        cmap_path = str(next((out / "cache").glob("capability_*.npz")))
+        del cmap
+    jobs: dict[str, dict[str, Any]] = {}
+    for env, task in study_pairs(envs, tasks):
+        for method in methods:
+            key = f"{env}|{task}|{method}|{trials}"
+            if key in store:
+                continue
+            jobs[key] = {"env": env, "task": task, "method": method, "person": person,
+                         "budget": budget, "seed": seed, "trials": trials,
+                         "mc_seed": pair_seed(seed, env, task),
+                         "cmap": cmap_path if method.startswith("capability_map") else None}
+    total = len(jobs)
+    done = 0
+    for key, outcome in run_jobs(jobs, workers, scheduler, fn=run_job):
+        done += 1
+        if isinstance(outcome, BaseException):
+            if progress:
+                progress(done, total, f"{key}: failed ({type(outcome).__name__}: {outcome})")
+            continue
+        store.put(key, {}, outcome, outcome["seconds"])
+        if progress:
+            progress(done, total, key)
+    rows = [s.result for k, s in store.items()
+            if k.endswith(f"|{trials}") and s.result["method"] in methods
+            and (s.result["env"], s.result["task"]) in set(study_pairs(envs, tasks))]
+    pooled = _statistics(rows)
+    write_outputs(out, rows, pooled, budget=budget, trials=trials, seed=seed)
+    return StudyResult(rows, pooled, out)
+
+
+def _statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """p-values per pair (into each row) and pooled per method (returned)."""
+    from scipy.stats import ranksums
+
+    toc = {(r["env"], r["task"]): r for r in rows if r["method"] == "toc"}
+    for r in rows:
+        ref = toc.get((r["env"], r["task"]))
+        if r["method"] == "toc" or ref is None:
+            r["p_value_vs_toc"] = None
+            continue
+        a, b = np.asarray(ref["success"], float), np.asarray(r["success"], float)
+        r["p_value_vs_toc"] = 1.0 if np.array_equal(a, b) else float(ranksums(a, b).pvalue)
+    pooled: dict[str, dict[str, float]] = {}
+    toc_all = np.concatenate([np.asarray(r["success"], float) for r in toc.values()]) if toc else (
+        np.array([]))
+    for method in sorted({r["method"] for r in rows}):
+        mine = [r for r in rows if r["method"] == method]
+        succ = np.concatenate([np.asarray(r["success"], float) for r in mine])
+        acc = np.concatenate([np.asarray(r["accuracy"], float) for r in mine])
+        p = None
+        if method != "toc" and toc_all.size and succ.size:
+            p = float(ranksums(toc_all, succ).pvalue)
+        pooled[method] = {"success_rate": float(succ.mean()), "accuracy_mean": float(acc.mean()),
+                          "pairs": len(mine), "seconds_mean": float(np.mean(
+                              [r["seconds"] for r in mine])), "p_value_vs_toc": p}
+    return pooled
+
+
+def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[str, float]], *,
+                  budget: str, trials: int, seed: int) -> None:
+    order = {m: i for i, m in enumerate(METHODS)}
+    rows = sorted(rows, key=lambda r: (r["env"], r["task"], order[r["method"]]))
+    with open(out / "results.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=CSV_COLUMNS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k) for k in CSV_COLUMNS})
+    (out / "pooled.json").write_text(json.dumps(pooled, indent=2))
+    figs = _bar_charts(out, rows)
+    lines = [f"# Chapter 2 study: TOC against the baselines ({budget} budget)", "",
+             f"taskcentric {__version__}; {trials} Monte Carlo trials per (room, task, method), "
+             f"seed {seed}; error model of dissertation 2.4.2 (person x 2.5 cm, y 5 cm, "
+             "wheelchair yaw 5 deg; robot base x, y 1 cm, yaw 5 deg); exact test models. "
+             "p: Wilcoxon rank-sum test of per-trial success against TOC.", "",
+             "## Pooled", "", "| method | pairs | success | accuracy | p vs TOC | mean seconds |",
+             "|---|---|---|---|---|---|"]
+    for m in sorted(pooled, key=lambda m: order[m]):
+        p = pooled[m]
+        pv = "-" if p["p_value_vs_toc"] is None else f"{p['p_value_vs_toc']:.2g}"
+        lines.append(f"| {m} | {p['pairs']} | {100 * p['success_rate']:.1f} % | "
+                     f"{100 * p['accuracy_mean']:.1f} % | {pv} | {p['seconds_mean']:.1f} |")
+    lines += ["", "Dissertation (pooled over 17 pairs): TOC 90.6 %, IK solver 50.4 %, "
+              "capability map 43.5 %, capability map with collision 58.9 %.", ""]
+    for env in sorted({r["env"] for r in rows}):
+        lines += [f"## {env}", "", "| task | method | configs | success | accuracy (sd) | p vs TOC |"
+                  " seconds |", "|---|---|---|---|---|---|---|"]
+        for r in (r for r in rows if r["env"] == env):
+            pv = "-" if r.get("p_value_vs_toc") is None else f"{r['p_value_vs_toc']:.2g}"
+            lines.append(f"| {r['task']} | {r['method']} | {r['n_configs']} | "
+                         f"{100 * r['success_rate']:.1f} % | {100 * r['accuracy_mean']:.1f} % "
+                         f"({100 * r['accuracy_std']:.1f}) | {pv} | {r['seconds']:.1f} |")
+        if env in figs:
+            lines += ["", f"![{env}]({figs[env]})"]
+        lines.append("")
+    (out / "report.md").write_text("\n".join(lines))
+
+
+def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
+    """Fig. 2.8 / 2.9: success per task and method, one chart per room."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figs = {}
+    methods = [m for m in METHODS if any(r["method"] == m for r in rows)]
+    for env in sorted({r["env"] for r in rows}):
+        mine = [r for r in rows if r["env"] == env]
+        tasks = sorted({r["task"] for r in mine})
+        fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(tasks)), 4))
+        wdt = 0.8 / len(methods)
+        for i, m in enumerate(methods):
+            vals, errs = [], []
+            for t in tasks:
+                r = next((r for r in mine if r["task"] == t and r["method"] == m), None)
+                s = np.asarray(r["success"], float) if r else np.array([np.nan])
+                vals.append(100 * np.nanmean(s))
+                errs.append(100 * np.nanstd(s))
+            ax.bar(np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * wdt, vals, wdt,
+                   yerr=errs, capsize=2, label=m.replace("_", " "))
+        ax.set_xticks(np.arange(len(tasks)), [t.replace("_", "\n") for t in tasks], fontsize=8)
+        ax.set_ylabel("Monte Carlo success [%]")
+        ax.set_ylim(0, 105)
+        ax.set_title(f"TOC vs baselines: {env}")
+        ax.legend(fontsize=8, ncol=len(methods), loc="upper center", bbox_to_anchor=(0.5, -0.18))
+        fig.tight_layout()
+        name = f"success_{env}.png"
+        fig.savefig(out / name, dpi=120)
+        plt.close(fig)
+        figs[env] = name
+    return figs

@@ -1,0 +1,41 @@
+"""`reproduce chapter2`: the study's outputs, statistics and resume (quick budget)."""
+
+import csv
+import time
+
+import pytest
+
+from taskcentric.errors import InvalidInputError
+from taskcentric.evaluation.study import CSV_COLUMNS, run_study, study_pairs
+
+
+def test_pairs_follow_the_dissertation():
+    pairs = study_pairs(["bed", "wheelchair"], None)
+    assert len(pairs) == 17  # 9 bed tasks, 8 wheelchair tasks (no cleaning legs)
+    assert ("wheelchair", "cleaning_legs") not in pairs
+    with pytest.raises(InvalidInputError, match="wiping_mouth"):
+        study_pairs(["bed"], ["wiping_nose"])
+
+
+def test_study_writes_outputs_and_resumes(tmp_path):
+    kw = dict(envs=("bed",), tasks=("wiping_mouth",), methods=("toc", "ik"), budget="quick",
+              trials=12, seed=0)
+    t0 = time.perf_counter()
+    res = run_study(tmp_path, **kw)
+    first = time.perf_counter() - t0
+    rows = list(csv.DictReader(open(tmp_path / "results.csv")))
+    assert tuple(rows[0]) == CSV_COLUMNS
+    assert {r["method"] for r in rows} == {"toc", "ik"}
+    ik = next(r for r in rows if r["method"] == "ik")
+    assert 0.0 <= float(ik["p_value_vs_toc"]) <= 1.0
+    assert 0.0 <= float(ik["success_rate"]) <= 1.0
+    assert "## Pooled" in (tmp_path / "report.md").read_text()
+    assert (tmp_path / "success_bed.png").stat().st_size > 10_000
+    # the same trials for every method of a pair: paired comparisons
+    assert len(res.rows[0]["success"]) == len(res.rows[1]["success"]) == 12
+    t0 = time.perf_counter()
+    again = run_study(tmp_path, **kw)  # everything is in the store: nothing recomputed
+    assert time.perf_counter() - t0 < first / 3
+    assert [r["success_rate"] for r in again.rows] == [r["success_rate"] for r in res.rows]
+    with pytest.raises(InvalidInputError, match="toc"):
+        run_study(tmp_path / "x", envs=("bed",), methods=("ik",), budget="quick")
