@@ -209,8 +209,9 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
     lines += ["", "Dissertation (pooled over 17 pairs): TOC 90.6 %, IK solver 50.4 %, "
               "capability map 43.5 %, capability map with collision 58.9 %.", ""]
     for env in sorted({r["env"] for r in rows}):
-        lines += [f"## {env}", "", "| task | method | configs | success | accuracy (sd) | p vs TOC |"
-                  " seconds |", "|---|---|---|---|---|---|---|"]
+        lines += [f"## {env}", "",
+                  "| task | method | configs | success | accuracy (sd) | p vs TOC | seconds |",
+                  "|---|---|---|---|---|---|---|"]
         for r in (r for r in rows if r["env"] == env):
             pv = "-" if r.get("p_value_vs_toc") is None else f"{r['p_value_vs_toc']:.2g}"
             lines.append(f"| {r['task']} | {r['method']} | {r['n_configs']} | "
