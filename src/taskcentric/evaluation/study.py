@@ -151,8 +151,33 @@ def run_study(
             if k.endswith(f"|{trials}") and s.result["method"] in methods
             and (s.result["env"], s.result["task"]) in set(study_pairs(envs, tasks))]
     pooled = _statistics(rows)
-    write_outputs(out, rows, pooled, budget=budget, trials=trials, seed=seed)
+    maps = _robustness_figures(out, rows, person)
+    write_outputs(out, rows, pooled, budget=budget, trials=trials, seed=seed, maps=maps)
     return StudyResult(rows, pooled, out)
+
+
+ROBUSTNESS_TASKS = ("shaving", "cleaning_arms")  # Fig. 2.10-2.12
+
+
+def _robustness_figures(out: Path, rows: list[dict[str, Any]], person: str) -> dict[str, str]:
+    """Robustness maps of TOC's configurations for shaving and cleaning arms."""
+    from taskcentric.evaluation.robustness import robustness_map, robustness_map_png
+    from taskcentric.models.scene import Scene
+    from taskcentric.tasks import load_task
+    from taskcentric.toc.result import config_from_json
+
+    figs = {}
+    for r in rows:
+        if r["method"] != "toc" or r["task"] not in ROBUSTNESS_TASKS:
+            continue
+        scene = Scene(r["env"], person, variant="exact")
+        configs = [config_from_json(c) for c in r["configs"]]
+        rmap = robustness_map(scene, load_task(r["task"]), configs)
+        name = f"robustness_{r['env']}_{r['task']}.png"
+        robustness_map_png(rmap, out / name, title=f"TOC, {r['task']} in {r['env']}: "
+                           f"full reach over {rmap.full_reach_area():.3f} m^2")
+        figs[f"{r['env']}|{r['task']}"] = name
+    return figs
 
 
 def _statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
@@ -184,7 +209,7 @@ def _statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
 
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[str, float]], *,
-                  budget: str, trials: int, seed: int) -> None:
+                  budget: str, trials: int, seed: int, maps: dict[str, str] | None = None) -> None:
     order = {m: i for i, m in enumerate(METHODS)}
     rows = sorted(rows, key=lambda r: (r["env"], r["task"], order[r["method"]]))
     with open(out / "results.csv", "w", newline="") as f:
@@ -220,6 +245,11 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
         if env in figs:
             lines += ["", f"![{env}]({figs[env]})"]
         lines.append("")
+    if maps:
+        lines += ["## Robustness maps (Fig. 2.10-2.12)", "",
+                  "Goals reached by TOC's configurations as the person's position moves "
+                  "(+-0.35 m, 5 cm grid, exact models, no robot error).", ""]
+        lines += [f"![{k}]({v})" for k, v in sorted(maps.items())] + [""]
     (out / "report.md").write_text("\n".join(lines))
 
 
