@@ -136,6 +136,15 @@ def run_study(
                          "budget": budget, "seed": seed, "trials": trials,
                          "mc_seed": pair_seed(seed, env, task),
                          "cmap": cmap_path if method.startswith("capability_map") else None}
+    # Fig. 2.14: shaving with the wall moved away, TOC only
+    wall_key = None
+    if "bed" in envs and (tasks is None or "shaving" in tasks):
+        wall_key = f"bed_no_wall|shaving|toc|{trials}"
+        if wall_key not in store:
+            jobs[wall_key] = {"env": "bed_no_wall", "task": "shaving", "method": "toc",
+                              "person": person, "budget": budget, "seed": seed,
+                              "trials": trials, "mc_seed": pair_seed(seed, "bed", "shaving"),
+                              "cmap": None}
     total = len(jobs)
     done = 0
     for key, outcome in run_jobs(jobs, workers, scheduler, fn=run_job):
@@ -147,13 +156,48 @@ def run_study(
         store.put(key, {}, outcome, outcome["seconds"])
         if progress:
             progress(done, total, key)
+    pairs = set(study_pairs(envs, tasks))
     rows = [s.result for k, s in store.items()
             if k.endswith(f"|{trials}") and s.result["method"] in methods
-            and (s.result["env"], s.result["task"]) in set(study_pairs(envs, tasks))]
+            and (s.result["env"], s.result["task"]) in pairs]
     pooled = _statistics(rows)
     maps = _robustness_figures(out, rows, person)
-    write_outputs(out, rows, pooled, budget=budget, trials=trials, seed=seed, maps=maps)
+    extras: dict[str, Any] = {}
+    if wall_key is not None and store.get(wall_key) is not None:
+        extras["wall"] = (next((r for r in rows if r["env"] == "bed" and r["task"] == "shaving"
+                                and r["method"] == "toc"), None), store.get(wall_key).result)
+    if "bed" in envs:
+        extras["correlation"] = _correlation_figure(out, store, budget, seed, person)
+    write_outputs(out, rows, pooled, budget=budget, trials=trials, seed=seed, maps=maps,
+                  extras=extras)
     return StudyResult(rows, pooled, out)
+
+
+def _correlation_figure(out: Path, store, budget: str, seed: int, person: str) -> dict:
+    """Fig. 2.13 for wiping the mouth in the bed (stored, so a resumed study reuses it)."""
+    from taskcentric.evaluation.correlation import (
+        Correlation,
+        correlation_png,
+        score_accuracy_correlation,
+    )
+    from taskcentric.tasks import load_task
+
+    n, trials, max_samples = (50, 200, 400_000) if budget == "paper" else (12, 40, 40_000)
+    key = f"correlation|wiping_mouth|bed|{n}|{trials}"
+    stored = store.get(key)
+    if stored is None:
+        c = score_accuracy_correlation(load_task("wiping_mouth"), "bed", n=n, trials=trials,
+                                       seed=seed, max_samples=max_samples, person=person)
+        data = {"scores": c.scores.tolist(), "accuracy": c.accuracy.tolist(),
+                "success": c.success.tolist(), "pearson": c.pearson, "spearman": c.spearman,
+                "sampled": c.sampled}
+        store.put(key, {}, data)
+    else:
+        data = stored.result
+    c = Correlation(np.array(data["scores"]), np.array(data["accuracy"]),
+                    np.array(data["success"]), data["pearson"], data["spearman"], data["sampled"])
+    correlation_png(c, out / "correlation_wiping_mouth.png")
+    return {**data, "figure": "correlation_wiping_mouth.png"}
 
 
 ROBUSTNESS_TASKS = ("shaving", "cleaning_arms")  # Fig. 2.10-2.12
@@ -209,7 +253,8 @@ def _statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
 
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[str, float]], *,
-                  budget: str, trials: int, seed: int, maps: dict[str, str] | None = None) -> None:
+                  budget: str, trials: int, seed: int, maps: dict[str, str] | None = None,
+                  extras: dict[str, Any] | None = None) -> None:
     order = {m: i for i, m in enumerate(METHODS)}
     rows = sorted(rows, key=lambda r: (r["env"], r["task"], order[r["method"]]))
     with open(out / "results.csv", "w", newline="") as f:
@@ -244,6 +289,24 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
                          f"({100 * r['accuracy_std']:.1f}) | {pv} | {r['seconds']:.1f} |")
         if env in figs:
             lines += ["", f"![{env}]({figs[env]})"]
+        lines.append("")
+    extras = extras or {}
+    if extras.get("correlation"):
+        c = extras["correlation"]
+        lines += ["## TOC score vs accuracy (Fig. 2.13)", "",
+                  f"{len(c['scores'])} configurations reaching every goal of wiping the mouth "
+                  f"in the bed (found among {c['sampled']} uniform samples), TOC score vs "
+                  f"Monte Carlo accuracy: Pearson r = {c['pearson']:.2f}, Spearman = "
+                  f"{c['spearman']:.2f}.", "", f"![correlation]({c['figure']})", ""]
+    if extras.get("wall") and extras["wall"][0] is not None:
+        w, nw = extras["wall"]
+        lines += ["## Shaving with and without the wall (Fig. 2.14)", "",
+                  "| room | configs | score | MC success | MC accuracy | seconds |",
+                  "|---|---|---|---|---|---|"]
+        for name, r in (("bed (wall behind)", w), ("bed_no_wall", nw)):
+            lines.append(f"| {name} | {r['n_configs']} | {r['score']:.4f} | "
+                         f"{100 * r['success_rate']:.1f} % | {100 * r['accuracy_mean']:.1f} % | "
+                         f"{r['seconds']:.1f} |")
         lines.append("")
     if maps:
         lines += ["## Robustness maps (Fig. 2.10-2.12)", "",
