@@ -39,3 +39,26 @@ def test_study_writes_outputs_and_resumes(tmp_path):
     assert [r["success_rate"] for r in again.rows] == [r["success_rate"] for r in res.rows]
     with pytest.raises(InvalidInputError, match="toc"):
         run_study(tmp_path / "x", envs=("bed",), methods=("ik",), budget="quick")
+
+
+@pytest.mark.parametrize("args,pattern", [
+    (["--envs", "kitchen"], "bed_no_wall"),
+    (["--tasks", "nose"], "wiping_mouth"),
+    (["--methods", "toc,magic"], "capability_map"),
+    (["--trials", "0"], "positive"),
+    (["--budget", "huge"], "quick"),
+])
+def test_bad_study_input_writes_nothing(tmp_path, capsys, args, pattern):
+    import re
+
+    from taskcentric.cli import main
+
+    out = tmp_path / "study"
+    try:
+        code = main(["reproduce", "chapter2", *args, "--out", str(out)])
+    except SystemExit as e:  # argparse choices
+        code = e.code
+    err = capsys.readouterr().err
+    assert code == 2 and re.search(pattern, err), err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()

@@ -114,6 +114,13 @@ def run_study(
         raise InvalidInputError("--methods", ",".join(methods), "a list that includes toc")
     if budget not in CMAP_SETTINGS:
         raise InvalidInputError("--budget", budget, choices=CMAP_SETTINGS)
+    if trials < 1:
+        raise InvalidInputError("--trials", trials, "a positive number of trials")
+    from taskcentric.models.room import load_room
+
+    for env in envs:
+        load_room(env)  # an unknown room fails here, naming the valid ones
+    study_pairs(envs, tasks)  # and an unknown task, before anything is written
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     store = ResultStore(out / "study.sqlite", task="chapter2", env="+".join(envs),
