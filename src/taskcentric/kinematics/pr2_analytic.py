@@ -162,15 +162,18 @@ def solve_all_branches(
     q5, q6, q7 = _wrist(rows, q2[..., None], q3[..., None], c4[..., None, None],
                         s4[..., None, None])  # (n, m, 2, 2, 2)
 
-    shape = q6.shape  # (n, m, 2, 2, 2)
+    return _pack((pans[None, :, None, None, None], q2[..., None], q3[..., None],
+                  q4[..., None, None], q5, q6, q7), valid)
+
+
+def _pack(parts, valid):
+    """The seven joint arrays (each broadcastable to the wrist's ``(n, m, 2, 2, 2)``)
+    into ``q`` ``(n, m, 8, 7)`` and ``valid`` ``(n, m, 8)`` (``valid`` per shoulder
+    and elbow branch, shared by both wrist branches)."""
+    shape = parts[5].shape  # q6: (n, m, 2, 2, 2)
     q = np.empty(shape + (7,))
-    q[..., 0] = pans[None, :, None, None, None]
-    q[..., 1] = q2[..., None]
-    q[..., 2] = q3[..., None]
-    q[..., 3] = q4[..., None, None]
-    q[..., 4] = q5
-    q[..., 5] = q6
-    q[..., 6] = q7
+    for i, part in enumerate(parts):
+        q[..., i] = part
     n, m = shape[:2]
     valid = np.broadcast_to(valid[..., None], shape)
     return q.reshape(n, m, 8, 7), valid.reshape(n, m, 8)
@@ -260,18 +263,8 @@ def solve_roll_branches(
     m0, m1, m2 = rows
     rows = (cc * m0 + ss * m1, cc * m1 - ss * m0, np.broadcast_to(m2, (cc * m0).shape))
     q5, q6, q7 = _wrist(rows, q2[..., None], q3[..., None], c4[..., None], s4[..., None])
-    shape = q6.shape  # (n, m, 2, 2, 2)
-    q = np.empty(shape + (7,))
-    q[..., 0] = wrap_angle(q1)[..., None]
-    q[..., 1] = q2[..., None]
-    q[..., 2] = q3[..., None]
-    q[..., 3] = q4[..., None]
-    q[..., 4] = q5
-    q[..., 5] = q6
-    q[..., 6] = q7
-    n, m = shape[:2]
-    valid = np.broadcast_to(valid[..., None], shape)
-    return q.reshape(n, m, 8, 7), valid.reshape(n, m, 8)
+    return _pack((wrap_angle(q1)[..., None], q2[..., None], q3[..., None], q4[..., None],
+                  q5, q6, q7), valid)
 
 
 class Pr2AnalyticIK:
