@@ -96,6 +96,9 @@ class ReachEvaluator:
         self.lower, self.upper = self.kin.arm.limits("soft")
         self.check_collisions = check_collisions
         self._geom_ids, self._geom_link, self._link_T_geom = scene.arm_geom_layout(self.arm)
+        ids = self._geom_ids
+        if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+            self._geom_ids = slice(int(ids[0]), int(ids[0]) + ids.size)  # a view, not a copy
 
     def case(self, world_T_goals: FloatArray) -> ReachCase:
         """Snapshot the scene's current configuration with goals given in the world."""

@@ -296,6 +296,8 @@ class Scene:
         self._collidable = collidable
         self._mode: str | None = None
         self._pruned = False
+        self._gx: FloatArray | None = None
+        self._gm: FloatArray | None = None
         # The farthest any point of an arm's collision shapes gets from its pan axis
         # origin [m]: obstacles whose bounding sphere stays beyond it cannot be touched.
         self._arm_reach = {}
@@ -391,17 +393,20 @@ class Scene:
             local.append(T)
         return np.array(ids), np.array(owner), np.array(local)
 
-    def arm_hits_posed(self, geom_ids: NDArray[np.int64], xpos: FloatArray,
+    def arm_hits_posed(self, geom_ids: NDArray[np.int64] | slice, xpos: FloatArray,
                        xmat: FloatArray) -> bool:
         """Like :meth:`arm_hits`, with the arm's collision geoms already placed: world
         positions ``xpos`` ``(k, 3)`` and rotations ``xmat`` ``(k, 9)`` of ``geom_ids``
         (from batched forward kinematics), so no per-check kinematics is run. The rest
-        of the scene is as :meth:`begin_arm_checks` left it."""
+        of the scene is as :meth:`begin_arm_checks` left it. A ``slice`` of geom ids
+        (an arm's geoms are consecutive) is the fast path of the hot loop."""
         d = self.data
-        d.geom_xpos[geom_ids] = xpos
-        d.geom_xmat[geom_ids] = xmat
+        if self._gx is None:
+            self._gx, self._gm = d.geom_xpos, d.geom_xmat  # fixed views into MjData
+        self._gx[geom_ids] = xpos
+        self._gm[geom_ids] = xmat
         mujoco.mj_collision(self.model, d)
-        return bool(d.ncon > 0)
+        return d.ncon > 0
 
     def arm_hits(self, q: FloatArray) -> bool:
         """Whether the prepared arm at joint values ``q`` ``(7,)`` touches anything."""
