@@ -763,14 +763,6 @@ class _FK:
         xpos = self.data.site_xpos
         return [float(xpos[self._site[n], 2]) for n in names]
 
-    def site(self, q: Mapping[str, float], name: str) -> NDArray[np.float64]:
-        qpos = self.data.qpos
-        qpos[:] = 0.0
-        for k, v in q.items():
-            qpos[self._adr[k]] = v
-        mujoco.mj_kinematics(self.model, self.data)
-        return self.data.site_xpos[self._site[name]].copy()
-
 
 @lru_cache(maxsize=16)
 def _fk_for(body: BodyDimensions) -> _FK:

@@ -231,10 +231,6 @@ def combine(per: Sequence[ConfigScore], weights: FloatArray, beta_n=beta) -> Set
     return SetScore(best[0], best[1], best[2], best[3], subset_scores, tuple(per))
 
 
-def config_values(x: FloatArray, names: Sequence[str]) -> dict[str, float]:
-    return {n: float(v) for n, v in zip(names, x)}
-
-
 def controllable_names(scene: Scene) -> list[str]:
     """The parameters of one configuration: robot first, then controllable furniture."""
     furn = [

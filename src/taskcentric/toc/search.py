@@ -276,8 +276,6 @@ class TocSearch:
             # the original's pair: one configuration initialised on each side
             pair0 = np.concatenate([means[0], means[-1] if len(means) > 1 else means[0]])
             starts = [("pair", pair0, 1.0)] if self.pair_start in ("sides", "both", "auto") else []
-            if self.pair_start == "singles":
-                starts = []
             for label, x0, sigma0 in starts:
                 rep, sc = self.run(x0, label, sigma0)
                 runs.append(rep)
