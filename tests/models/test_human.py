@@ -13,6 +13,7 @@ from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameErr
 from taskcentric.models import human
 from taskcentric.models.human import (
     BODY_JOINTS,
+    EXACT_SUFFIX,
     FRAMES,
     JOINT_NAMES,
     LENGTH_FIELDS,
@@ -120,12 +121,26 @@ def test_person_compiles_with_prefixed_names(inflate):
 def test_inflated_radii_are_1_3_times_exact_and_lengths_equal():
     exact, _ = build(inflate=False)
     fat, _ = build(inflate=True)
+    names = [exact.geom(i).name for i in range(exact.ngeom)]
+    ids = np.array([fat.geom(n).id for n in names])  # the inflated geoms, by name
     caps = exact.geom_type == mujoco.mjtGeom.mjGEOM_CAPSULE
     assert caps.sum() >= 15
-    np.testing.assert_allclose(fat.geom_size[caps, 0], 1.3 * exact.geom_size[caps, 0])
-    np.testing.assert_allclose(fat.geom_size[caps, 1], exact.geom_size[caps, 1])
+    np.testing.assert_allclose(fat.geom_size[ids[caps], 0], 1.3 * exact.geom_size[caps, 0])
+    np.testing.assert_allclose(fat.geom_size[ids[caps], 1], exact.geom_size[caps, 1])
     boxes = exact.geom_type == mujoco.mjtGeom.mjGEOM_BOX
-    np.testing.assert_allclose(fat.geom_size[boxes], exact.geom_size[boxes] * [1.2, 1.5, 1.5])
+    np.testing.assert_allclose(fat.geom_size[ids[boxes]], exact.geom_size[boxes] * [1.2, 1.5, 1.5])
+
+
+def test_inflated_model_keeps_an_exact_invisible_massless_twin_of_every_geom():
+    exact, _ = build(inflate=False)
+    fat, _ = build(inflate=True)
+    assert fat.ngeom == 2 * exact.ngeom
+    for i in range(exact.ngeom):
+        twin = fat.geom(exact.geom(i).name + EXACT_SUFFIX)
+        np.testing.assert_allclose(twin.size, exact.geom_size[i])
+        np.testing.assert_allclose(twin.pos, exact.geom_pos[i])
+        assert twin.rgba[3] == 0.0
+    assert fat.body_mass.sum() == pytest.approx(exact.body_mass.sum())
 
 
 def test_joint_limits_come_from_range_of_motion():

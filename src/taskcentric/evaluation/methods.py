@@ -13,6 +13,9 @@ in how many configurations they may choose:
   configuration.
 * ``capability_map_collision``: the same, a goal's capability counting only if a
   collision-free IK solution reaches it.
+* ``toc_robust`` (beyond the dissertation): TOC's objective in expectation over
+  ``ROBUST_SAMPLES`` draws of the error model (:mod:`taskcentric.toc.robust`),
+  one or two configurations.
 """
 
 from __future__ import annotations
@@ -21,7 +24,8 @@ from typing import Any
 
 from taskcentric.errors import InvalidInputError
 
-METHODS = ("toc", "ik", "capability_map", "capability_map_collision")
+METHODS = ("toc", "ik", "capability_map", "capability_map_collision", "toc_robust")
+ROBUST_SAMPLES = 8  # the error-free case and 7 draws
 
 
 def select(
@@ -41,9 +45,10 @@ def select(
 
     if method not in METHODS:
         raise InvalidInputError("method", method, choices=METHODS)
-    if method == "toc":
+    if method in ("toc", "toc_robust"):
         out = optimize(task, env, person=person, budget=budget, seed=seed,
-                       max_configs=max_configs, **kw)
+                       max_configs=max_configs,
+                       robust_samples=ROBUST_SAMPLES if method == "toc_robust" else 0, **kw)
     elif method == "ik":
         out = optimize(task, env, person=person, budget=budget, seed=seed, max_configs=1,
                        objective="reach", target=1.0, **kw)

@@ -459,6 +459,7 @@ FRAMES: dict[str, str] = {
 
 SKIN_RGBA = (0.87, 0.70, 0.58, 1.0)
 INFLATE_RADIUS = 1.3  # cross-section +30 %, original_system.md §2.1
+EXACT_SUFFIX = "~exact"  # the uninflated twin of an inflated geom (optimisation model)
 INFLATE_FOOT = (1.2, 1.5, 1.5)  # foot (length, breadth, height); original (1.5, 1.2, 1.5)
 # was given on mesh axes (breadth, length, height)
 _SITE_SIZE = 0.01
@@ -513,25 +514,35 @@ class _Builder:
         )  # fmt: skip
 
     def capsule(self, body, name: str, kind: str, p0, p1, radius: float) -> None:
-        r = radius * (INFLATE_RADIUS if self.inflate else 1.0)
-        body.add_geom(
-            name=self.prefix + name, type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-            fromto=[float(v) for v in (*p0, *p1)], size=[r, 0.0, 0.0],
-            mass=_MASS_FRACTION[kind] * self.b.mass, **self._visual(),
-        )  # fmt: skip
+        fromto = [float(v) for v in (*p0, *p1)]
+        for r, suffix, mass in self._variants(radius, kind):
+            body.add_geom(
+                name=self.prefix + name + suffix, type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                fromto=fromto, size=[float(r), 0.0, 0.0], mass=mass, **self._visual(suffix),
+            )  # fmt: skip
 
     def box(self, body, name: str, kind: str, centre, half) -> None:
-        if self.inflate:
-            half = [h * s for h, s in zip(half, INFLATE_FOOT, strict=True)]
-        body.add_geom(
-            name=self.prefix + name, type=mujoco.mjtGeom.mjGEOM_BOX,
-            pos=[float(v) for v in centre], size=[float(h) for h in half],
-            mass=_MASS_FRACTION[kind] * self.b.mass, **self._visual(),
-        )  # fmt: skip
+        for scale, suffix, mass in self._variants(1.0, kind, INFLATE_FOOT):
+            body.add_geom(
+                name=self.prefix + name + suffix, type=mujoco.mjtGeom.mjGEOM_BOX,
+                pos=[float(v) for v in centre],
+                size=[float(h * s) for h, s in zip(half, np.broadcast_to(scale, 3), strict=True)],
+                mass=mass, **self._visual(suffix),
+            )  # fmt: skip
+
+    def _variants(self, size, kind: str, grow=INFLATE_RADIUS):
+        """(size, name suffix, mass) of the geoms of one segment: the exact geom, or
+        in the optimisation model the inflated one plus its massless exact twin
+        (which the scene checks the robot's end effector against)."""
+        mass = _MASS_FRACTION[kind] * self.b.mass
+        if not self.inflate:
+            return [(size, "", mass)]
+        return [(np.asarray(grow) * size, "", mass), (size, EXACT_SUFFIX, 0.0)]
 
     @staticmethod
-    def _visual() -> dict[str, Any]:
-        return {"group": 1, "contype": 0, "conaffinity": 0, "rgba": list(SKIN_RGBA)}
+    def _visual(suffix: str = "") -> dict[str, Any]:
+        rgba = list(SKIN_RGBA) if not suffix else [*SKIN_RGBA[:3], 0.0]
+        return {"group": 1, "contype": 0, "conaffinity": 0, "rgba": rgba}
 
     def site(self, body, name: str, pos, R) -> None:
         body.add_site(
@@ -595,7 +606,8 @@ def add_person(
         profile: the person.
         inflate: True for the optimisation model (every capsule radius x1.3,
             foot boxes x(1.2, 1.5, 1.5) in length, breadth, height, about their
-            centre; lengths unchanged); False for the exact model.
+            centre; lengths unchanged), each inflated geom with an exact, massless,
+            invisible twin named ``<geom>~exact``; False for the exact model.
         prefix: name prefix.
     """
     bld = _Builder(spec, profile, inflate, prefix)

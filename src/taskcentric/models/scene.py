@@ -291,6 +291,19 @@ class Scene:
         )
         collidable = m.geom_group == 1
         is_ray = m.geom_group == RAY_COLLISION_GROUP
+        # The optimization variant's inflated person keeps the arm away from the body;
+        # the end effector, which must touch the body at a goal, is checked against the
+        # exact twins instead (a goal on the skin is inside the inflated limb).
+        self._is_twin = np.array([n.endswith(human.EXACT_SUFFIX) for n in names])
+        twinned = {n.removesuffix(human.EXACT_SUFFIX) for n in np.array(names)[self._is_twin]}
+        self._is_inflated = np.array([n in twinned for n in names])
+        tool_bodies = [
+            m.body(f"{ROBOT_PREFIX}{self.robot.arm(side).joints[-1].name.removesuffix('_joint')}"
+                   "_link").id
+            for side in self.robot.arms
+        ]
+        self._is_tool = np.isin(m.geom_bodyid, tool_bodies) & self._is_robot
+        collidable = collidable & ~self._is_twin
         self._env = (collidable & ~self._is_robot) | (is_ray if rays_block else False)
         self._env_and_body = self._env | (collidable & self._is_robot & (self._arm_of == ""))
         self._collidable = collidable
@@ -330,11 +343,17 @@ class Scene:
             ct[self._collidable & self._is_robot] = 1
             ca[self._env] = 1
         else:  # one arm against everything else, the robot's own body and other arm included
+            # bits: 1 obstacles, 4 inflated person (arm links but the end effector),
+            # 2 the person's exact twins (the end effector)
             moving = self._collidable & (self._arm_of == mode)
-            ct[moving] = 1
+            tool = moving & self._is_tool
+            ct[moving & ~tool] = 1 | 4
+            ct[tool] = 1 | 2
             ca[(self._env_and_body | (self._collidable & self._is_robot)) & ~moving] = 1
+            ca[self._is_inflated] = 4
+            ca[self._is_twin] = 2
         if keep is not None:
-            ca &= keep
+            ca[~keep] = 0
         self._pruned = keep is not None
         m.geom_contype[:] = ct
         m.geom_conaffinity[:] = ca

@@ -19,6 +19,7 @@ from taskcentric.models.scene import Scene
 from taskcentric.tasks import load_task
 from taskcentric.toc.montecarlo import MonteCarloResult, monte_carlo
 from taskcentric.toc.result import config_from_json, config_to_json
+from taskcentric.toc.robust import RobustTocScorer
 from taskcentric.toc.scoring import TocScorer
 from taskcentric.toc.search import SearchSettings, TocSearch
 
@@ -45,8 +46,12 @@ def optimize(
     objective: str = "toc",
     capability_map=None,
     target: float | None = None,
+    robust_samples: int = 0,
 ) -> dict[str, Any]:
     """Choose configurations for ``task`` in room ``env``; returns the result dict.
+
+    ``robust_samples`` > 0 scores sets by their expected score over that many draws
+    of the error model (:mod:`taskcentric.toc.robust`, the ``toc_robust`` method).
 
     ``objective``/``capability_map``/``target`` select a baseline's objective (see
     :class:`~taskcentric.toc.scoring.TocScorer`) and an early-stop score.
@@ -74,8 +79,13 @@ def optimize(
                 del all_bounds[k]
             else:
                 raise InvalidInputError("bound on", k, choices=controllable)
-    scorer = TocScorer(scene, spec, uncontrollable=uncontrollable, arm=arm, objective=objective,
-                       capability_map=capability_map)
+    kw = dict(uncontrollable=uncontrollable, arm=arm, objective=objective,
+              capability_map=capability_map)
+    if robust_samples:
+        scorer: TocScorer = RobustTocScorer(scene, spec, samples=robust_samples, seed=seed,
+                                            max_configs=max_configs, **kw)
+    else:
+        scorer = TocScorer(scene, spec, **kw)
     settings = dataclasses.replace(SearchSettings.for_budget(budget), target=target)
     search = TocSearch(scorer, bounds=all_bounds, settings=settings, seed=seed, progress=progress)
     res = search.search(max_configs)
@@ -92,6 +102,7 @@ def optimize(
         "version": __version__,
         "budget": budget,
         "objective": objective,
+        "robust_samples": robust_samples,
         "n_configs": len(res.configs),
         "reason": res.reason,
         "arm": scorer.arm,

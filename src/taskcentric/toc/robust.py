@@ -1,0 +1,103 @@
+"""The robust TOC objective: TOC's score in expectation over the error model.
+
+TOC (dissertation 2.3) scores a configuration set for the person where they are
+estimated to be and relies on the safety margin and on TC-manipulability to make
+the choice robust to estimation error; the dissertation names an explicit
+robustness term as future work (2.5.2, 5.2.1). ``toc_robust`` scores a set by its
+*expected* TOC score under the same error model the Monte Carlo evaluation
+draws from (the room's person ``sigma``s and the robot's base ``error``), by a
+sample average over ``K`` fixed draws (common random numbers for the whole
+search, so CMA-ES sees one deterministic objective)::
+
+    S_robust(R) = 1/K sum_d max_{subset} S(R + e_d, h + u_d)
+
+with draw 0 the error-free case, ``u_d`` a person offset and ``e_d`` one base
+error per configuration of the set. The best subset is chosen on the average,
+so a second configuration is kept only when it helps in expectation. The draws
+come from the search seed, never from the evaluation's trial seed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+from taskcentric.errors import InvalidInputError
+from taskcentric.toc.scoring import SetScore, TocScorer, combine
+
+BASE_KEYS = {"base_x": "x", "base_y": "y", "base_theta": "theta"}
+
+
+class RobustTocScorer(TocScorer):
+    """A :class:`TocScorer` whose set scores average over ``samples`` error draws.
+
+    Args:
+        samples: draws of the error model, the error-free one included (>= 2).
+        seed: seed of the draws.
+        max_configs: the largest set that will be scored (one base error per slot).
+        Others as :class:`TocScorer`.
+    """
+
+    def __init__(self, scene, task, *, samples: int = 8, seed: int = 0, max_configs: int = 2,
+                 **kw) -> None:
+        super().__init__(scene, task, **kw)
+        if not isinstance(samples, int) or samples < 2:
+            raise InvalidInputError("robust samples", samples,
+                                    "an integer >= 2 (the error-free case and one draw or more)")
+        rng = np.random.default_rng([int(seed), 0x70B57])
+        unc = {n: p for n, p in scene.parameters.items()
+               if p.role == "uncontrollable" and p.sigma > 0}
+        err = scene.room.robot.error
+        self.samples = samples
+        self.person_draws: list[dict[str, float]] = [{}]
+        self.base_draws: list[list[dict[str, float]]] = [[{} for _ in range(max_configs)]]
+        for _ in range(samples - 1):
+            self.person_draws.append({n: float(rng.normal(0.0, p.sigma)) for n, p in unc.items()})
+            self.base_draws.append([
+                {k: float(rng.normal(0.0, err.get(e, 0.0))) for k, e in BASE_KEYS.items()}
+                for _ in range(max_configs)
+            ])
+
+    def _perturbed(self, config: Mapping[str, float], d: int, slot: int) -> dict[str, float]:
+        c = dict(config)
+        for name, du in self.person_draws[d].items():
+            c[name] = self.uncontrollable.get(name, self.scene.parameters[name].default) + du
+        for k, de in self.base_draws[d][slot].items():
+            c[k] += de
+        return c
+
+    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> list[SetScore]:
+        for c in sets:
+            if not c:
+                raise InvalidInputError("configs", c, "at least one configuration")
+            if len(c) > len(self.base_draws[0]):
+                raise InvalidInputError("configs", len(c),
+                                        f"at most {len(self.base_draws[0])} configurations")
+        flat = [self._perturbed(c, d, j) for cs in sets for d in range(self.samples)
+                for j, c in enumerate(cs)]
+        scores = self.score_configs(flat)
+        out, i = [], 0
+        for cs in sets:
+            n = len(cs)
+            draws = []
+            for _ in range(self.samples):
+                draws.append(combine(scores[i:i + n], self.weights, self.beta))
+                i += n
+            mean = {sub: float(np.mean([dr.subset_scores[sub] for dr in draws]))
+                    for sub in draws[0].subset_scores}
+            best = max(mean, key=lambda s: (mean[s], -len(s)))
+            used = [dr for dr in draws]
+            pr = float(np.mean([_subset_terms(dr, best, self.weights)[0] for dr in used]))
+            pm = float(np.mean([_subset_terms(dr, best, self.weights)[1] for dr in used]))
+            out.append(SetScore(mean[best], pr, pm, best, mean, draws[0].per_config))
+        return out
+
+
+def _subset_terms(score: SetScore, sub: tuple[int, ...], weights) -> tuple[float, float]:
+    """(P_R, P_M) of subset ``sub`` of one draw's per-configuration results."""
+    per = [score.per_config[i] for i in sub]
+    reached = np.logical_or.reduce([p.reached for p in per])
+    manip = np.max([p.manip for p in per], axis=0)
+    value = np.max([p.goal_values() for p in per], axis=0)
+    return float(weights @ value), float(weights @ (manip * reached))
