@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 
 from taskcentric import __version__  # noqa: E402
 from taskcentric.errors import InvalidInputError, TaskcentricError  # noqa: E402
+from taskcentric.evaluation.methods import METHODS  # noqa: E402
 
 ARMS = ("left", "right")
 
@@ -288,9 +289,12 @@ def cmd_toc_optimize(args: argparse.Namespace) -> int:
     from taskcentric.toc.api import make_scene, optimize
     from taskcentric.toc.result import write_result
 
-    out = _out_dir(args.out)
     if args.max_configs not in (1, 2):
         raise InvalidInputError("--max-configs", args.max_configs, "1 or 2")
+    if args.robust_samples == 1 or args.robust_samples < 0:
+        raise InvalidInputError("--robust-samples", args.robust_samples,
+                                "0 (plain TOC) or a number of draws >= 2")
+    out = _out_dir(args.out)
     bounds = {**_parse_bounds(args.bound, False), **_parse_bounds(args.bound_deg, True)}
     task = args.task_file or args.task
     env = args.env_file or args.env
@@ -299,7 +303,8 @@ def cmd_toc_optimize(args: argparse.Namespace) -> int:
     bar = Progress(None, f"toc {args.task if not args.task_file else task}", enabled=not args.quiet)
     result = optimize(task, env, person=person, budget=args.budget, seed=args.seed,
                       max_configs=args.max_configs, arm=args.arm, bounds=bounds,
-                      progress=lambda n, label: bar.update(n, label), scene=scene)
+                      progress=lambda n, label: bar.update(n, label), scene=scene,
+                      robust_samples=args.robust_samples)
     bar.close()
     write_result(out / "result.json", result)
     print(f"{result['task']} in {result['env']}: score {result['score']:.4f}, reachability "
@@ -345,7 +350,8 @@ def cmd_toc_evaluate(args: argparse.Namespace) -> int:
 
     result = read_result(args.result)
     bar = Progress(args.trials, "monte carlo", enabled=not args.json)
-    mc = evaluate(result, trials=args.trials, seed=args.seed, progress=bar.update)
+    mc = evaluate(result, trials=args.trials, seed=args.seed, progress=bar.update,
+                  error_model=args.error_model)
     bar.close()
     _print(mc.summary(), args.json)
     return 0
@@ -496,6 +502,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="narrow a parameter's bounds [m, rad], e.g. base_y=-1.7,0")
     to.add_argument("--bound-deg", action="append", metavar="NAME=LO,HI",
                     help="the same in degrees, e.g. bed/head_rest=55,75")
+    to.add_argument("--robust-samples", type=int, default=0, metavar="K",
+                    help="toc_robust: score by the expected score over K draws of the error "
+                         "model (0, the default: the dissertation's TOC; the study uses 8)")
     to.add_argument("--no-figures", action="store_true", help="skip configs.png/score_map.png")
     to.add_argument("--quiet", action="store_true", help="no progress line")
     to.add_argument("--out", required=True, help="directory for result.json and figures")
@@ -505,6 +514,10 @@ def build_parser() -> argparse.ArgumentParser:
     te.add_argument("--result", required=True, help="a result.json")
     te.add_argument("--trials", type=int, default=200)
     te.add_argument("--seed", type=int, default=0)
+    te.add_argument("--error-model", choices=("dissertation", "original_code"),
+                    default="dissertation",
+                    help="the error model as the dissertation states it (default), or as the "
+                         "original's code ran it (no base error, wheelchair yaw 2.5 deg)")
     te.add_argument("--json", action="store_true")
     te.set_defaults(func=cmd_toc_evaluate)
 
@@ -526,13 +539,15 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser("reproduce", help="reproduce a study of the dissertation")
     rsub2 = rep.add_subparsers(dest="reproduce_command", required=True, parser_class=_Parser)
     c2 = rsub2.add_parser("chapter2", help="TOC vs IK solver vs capability maps, Monte Carlo")
-    c2.add_argument("--budget", choices=("quick", "paper"), default="paper")
+    c2.add_argument("--budget", choices=("quick", "paper"), default="paper",
+                    help="search budget of every method (default: paper, the original's)")
     c2.add_argument("--tasks", help="comma-separated tasks (default: the dissertation's)")
-    c2.add_argument("--envs", default="bed,wheelchair")
-    c2.add_argument("--methods", default="toc,ik,capability_map,capability_map_collision")
-    c2.add_argument("--trials", type=int, default=200)
+    c2.add_argument("--envs", default="bed,wheelchair", help="comma-separated rooms")
+    c2.add_argument("--methods", default=",".join(METHODS),
+                    help=f"comma-separated methods, toc among them (default: {','.join(METHODS)})")
+    c2.add_argument("--trials", type=int, default=200, help="Monte Carlo trials per method")
     c2.add_argument("--seed", type=int, default=0)
-    c2.add_argument("--workers", type=int, default=1)
+    c2.add_argument("--workers", type=int, default=1, help="local worker processes")
     c2.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
     c2.add_argument("--out", required=True)
     c2.set_defaults(func=cmd_reproduce_chapter2)

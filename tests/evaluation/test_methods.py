@@ -55,7 +55,7 @@ def test_capability_baselines_choose_one_configuration(cmap, method):
 
 
 def test_unknown_method():
-    assert METHODS == ("toc", "ik", "capability_map", "capability_map_collision")
+    assert METHODS == ("toc", "ik", "capability_map", "capability_map_collision", "toc_robust")
     with pytest.raises(InvalidInputError, match="capability_map_collision"):
         select("random", "wiping_mouth", "bed")
     with pytest.raises(InvalidInputError, match="capability map"):

@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from taskcentric import __version__
 from taskcentric.errors import InvalidInputError
@@ -35,6 +36,11 @@ BED_TASKS = ("shaving", "feeding", "wiping_mouth", "cleaning_arms", "cleaning_le
 WHEELCHAIR_TASKS = tuple(t for t in BED_TASKS if t != "cleaning_legs")  # none in the original
 CSV_COLUMNS = ("env", "task", "method", "n_configs", "success_rate", "accuracy_mean",
                "accuracy_std", "p_value_vs_toc", "seconds")
+# pooled Monte Carlo success in the dissertation (2.4.2)
+DISSERTATION_POOLED = {"toc": 0.906, "ik": 0.504, "capability_map": 0.435,
+                       "capability_map_collision": 0.589}
+# per-task success the dissertation's text states (the rest is only in its Fig. 2.8/2.9)
+DISSERTATION_STATED = {("bed", "shaving", "toc"): 1.0, ("bed", "cleaning_arms", "toc"): 1.0}
 # resolution [m] and orientations of the capability map per budget (original: 3 cm)
 CMAP_SETTINGS = {"paper": (0.05, 64), "quick": (0.15, 16)}
 
@@ -72,11 +78,16 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
                     budget=job["budget"], seed=job["seed"], capability_map=cmap)
     seconds = time.perf_counter() - t0
     mc = evaluate(result, trials=job["trials"], seed=job["mc_seed"])
+    # the same configurations under the error model the original's code ran (no base
+    # error): measures how much of a difference from the dissertation that explains
+    orig = evaluate(result, trials=job["trials"], seed=job["mc_seed"], error_model="original_code")
     return {"env": job["env"], "task": job["task"], "method": job["method"],
             "n_configs": result["n_configs"], "success_rate": mc.success_rate,
             "accuracy_mean": mc.accuracy_mean, "accuracy_std": mc.accuracy_std,
             "seconds": seconds, "score": result["score"], "configs": result["configs"],
-            "success": [bool(v) for v in mc.success], "accuracy": [float(v) for v in mc.accuracy]}
+            "success": [bool(v) for v in mc.success], "accuracy": [float(v) for v in mc.accuracy],
+            "success_original_code": [bool(v) for v in orig.success],
+            "evaluations": result["evaluations"]}
 
 
 @dataclass
@@ -219,15 +230,16 @@ def _robustness_figures(out: Path, rows: list[dict[str, Any]], person: str) -> d
 
     figs = {}
     for r in rows:
-        if r["method"] != "toc" or r["task"] not in ROBUSTNESS_TASKS:
+        if r["method"] not in ("toc", "toc_robust") or r["task"] not in ROBUSTNESS_TASKS:
             continue
         scene = Scene(r["env"], person, variant="exact")
         configs = [config_from_json(c) for c in r["configs"]]
         rmap = robustness_map(scene, load_task(r["task"]), configs)
-        name = f"robustness_{r['env']}_{r['task']}.png"
-        robustness_map_png(rmap, out / name, title=f"TOC, {r['task']} in {r['env']}: "
+        suffix = "" if r["method"] == "toc" else "_robust"
+        name = f"robustness_{r['env']}_{r['task']}{suffix}.png"
+        robustness_map_png(rmap, out / name, title=f"{r['method']}, {r['task']} in {r['env']}: "
                            f"full reach over {rmap.full_reach_area():.3f} m^2")
-        figs[f"{r['env']}|{r['task']}"] = name
+        figs[f"{r['env']}|{r['task']}|{r['method']}"] = name
     return figs
 
 
@@ -244,18 +256,28 @@ def _statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
         a, b = np.asarray(ref["success"], float), np.asarray(r["success"], float)
         r["p_value_vs_toc"] = 1.0 if np.array_equal(a, b) else float(ranksums(a, b).pvalue)
     pooled: dict[str, dict[str, float]] = {}
-    toc_all = np.concatenate([np.asarray(r["success"], float) for r in toc.values()]) if toc else (
-        np.array([]))
+
+    def pooled_success(method: str, field: str = "success") -> NDArray[np.float64]:
+        mine = [r for r in rows if r["method"] == method and field in r]
+        return (np.concatenate([np.asarray(r[field], float) for r in mine]) if mine
+                else np.array([]))
+
+    refs = {m: pooled_success(m) for m in ("toc", "toc_robust")}
     for method in sorted({r["method"] for r in rows}):
         mine = [r for r in rows if r["method"] == method]
-        succ = np.concatenate([np.asarray(r["success"], float) for r in mine])
+        succ = pooled_success(method)
         acc = np.concatenate([np.asarray(r["accuracy"], float) for r in mine])
-        p = None
-        if method != "toc" and toc_all.size and succ.size:
-            p = float(ranksums(toc_all, succ).pvalue)
-        pooled[method] = {"success_rate": float(succ.mean()), "accuracy_mean": float(acc.mean()),
-                          "pairs": len(mine), "seconds_mean": float(np.mean(
-                              [r["seconds"] for r in mine])), "p_value_vs_toc": p}
+        orig = pooled_success(method, "success_original_code")
+        entry = {"success_rate": float(succ.mean()), "accuracy_mean": float(acc.mean()),
+                 "pairs": len(mine),
+                 "seconds_mean": float(np.mean([r["seconds"] for r in mine])),
+                 "success_original_code": float(orig.mean()) if orig.size else None}
+        for ref, ref_succ in refs.items():
+            p = None
+            if method != ref and ref_succ.size and succ.size:
+                p = float(ranksums(ref_succ, succ).pvalue)
+            entry[f"p_value_vs_{ref}"] = p
+        pooled[method] = entry
     return pooled
 
 
@@ -271,32 +293,55 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
             w.writerow({k: r.get(k) for k in CSV_COLUMNS})
     (out / "pooled.json").write_text(json.dumps(pooled, indent=2))
     figs = _bar_charts(out, rows)
+    has_robust = "toc_robust" in pooled
+
+    def pct(v: float | None) -> str:
+        return "-" if v is None else f"{100 * v:.1f} %"
+
+    def pval(v: float | None) -> str:
+        return "-" if v is None else f"{v:.2g}"
+
     lines = [f"# Chapter 2 study: TOC against the baselines ({budget} budget)", "",
              f"taskcentric {__version__}; {trials} Monte Carlo trials per (room, task, method), "
              f"seed {seed}; error model of dissertation 2.4.2 (person x 2.5 cm, y 5 cm, "
              "wheelchair yaw 5 deg; robot base x, y 1 cm, yaw 5 deg); exact test models. "
-             "p: Wilcoxon rank-sum test of per-trial success against TOC.", "",
-             "## Pooled", "", "| method | pairs | success | accuracy | p vs TOC | mean seconds |",
-             "|---|---|---|---|---|---|"]
+             "p: Wilcoxon rank-sum test of per-trial success. *Original code's error model*: "
+             "the same configurations and trial seeds with the error the original's Monte "
+             "Carlo code drew (no base error, wheelchair yaw 2.5 deg; original_system.md §7).",
+             "", "## Pooled", "",
+             "| method | pairs | success | dissertation | success, original code's error model "
+             "| accuracy | p vs TOC" + (" | p vs TOC robust" if has_robust else "")
+             + " | mean seconds |",
+             "|---|---|---|---|---|---|---|" + ("---|" if has_robust else "") + "---|"]
     for m in sorted(pooled, key=lambda m: order[m]):
         p = pooled[m]
-        pv = "-" if p["p_value_vs_toc"] is None else f"{p['p_value_vs_toc']:.2g}"
-        lines.append(f"| {m} | {p['pairs']} | {100 * p['success_rate']:.1f} % | "
-                     f"{100 * p['accuracy_mean']:.1f} % | {pv} | {p['seconds_mean']:.1f} |")
-    lines += ["", "Dissertation (pooled over 17 pairs): TOC 90.6 %, IK solver 50.4 %, "
-              "capability map 43.5 %, capability map with collision 58.9 %.", ""]
+        diss = DISSERTATION_POOLED.get(m)
+        lines.append(
+            f"| {m} | {p['pairs']} | {pct(p['success_rate'])} | {pct(diss)} | "
+            f"{pct(p.get('success_original_code'))} | {pct(p['accuracy_mean'])} | "
+            f"{pval(p.get('p_value_vs_toc'))}"
+            + (f" | {pval(p.get('p_value_vs_toc_robust'))}" if has_robust else "")
+            + f" | {p['seconds_mean']:.1f} |")
+    lines += ["", "The dissertation pools 17 pairs (9 bed tasks, 8 wheelchair tasks). Its "
+              "times per task (OpenRAVE, 2017 hardware): IK solver 6 min, capability map with "
+              "collision 34 min, TOC 70 min; ours are in the seconds column, per method and "
+              "per pair below.", ""]
     for env in sorted({r["env"] for r in rows}):
         lines += [f"## {env}", "",
-                  "| task | method | configs | success | accuracy (sd) | p vs TOC | seconds |",
-                  "|---|---|---|---|---|---|---|"]
+                  "| task | method | configs | success | success, original code's error model "
+                  "| accuracy (sd) | p vs TOC | seconds |",
+                  "|---|---|---|---|---|---|---|---|"]
         for r in (r for r in rows if r["env"] == env):
-            pv = "-" if r.get("p_value_vs_toc") is None else f"{r['p_value_vs_toc']:.2g}"
+            orig = r.get("success_original_code")
             lines.append(f"| {r['task']} | {r['method']} | {r['n_configs']} | "
-                         f"{100 * r['success_rate']:.1f} % | {100 * r['accuracy_mean']:.1f} % "
-                         f"({100 * r['accuracy_std']:.1f}) | {pv} | {r['seconds']:.1f} |")
+                         f"{pct(r['success_rate'])} | "
+                         f"{pct(float(np.mean(orig)) if orig else None)} | "
+                         f"{100 * r['accuracy_mean']:.1f} % ({100 * r['accuracy_std']:.1f}) | "
+                         f"{pval(r.get('p_value_vs_toc'))} | {r['seconds']:.1f} |")
         if env in figs:
             lines += ["", f"![{env}]({figs[env]})"]
         lines.append("")
+    lines += _differences(rows, pooled)
     extras = extras or {}
     if extras.get("correlation"):
         c = extras["correlation"]
@@ -321,6 +366,48 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
                   "(+-0.35 m, 5 cm grid, exact models, no robot error).", ""]
         lines += [f"![{k}]({v})" for k, v in sorted(maps.items())] + [""]
     (out / "report.md").write_text("\n".join(lines))
+
+
+def _differences(rows: list[dict[str, Any]], pooled: dict[str, dict[str, Any]]) -> list[str]:
+    """The report's section on where and by how much we differ from the dissertation."""
+    lines = ["## Differences from the dissertation", ""]
+    for m, diss in DISSERTATION_POOLED.items():
+        if m in pooled:
+            p = pooled[m]
+            orig = p.get("success_original_code")
+            lines.append(
+                f"- {m}: {100 * p['success_rate']:.1f} % against {100 * diss:.1f} % "
+                f"({100 * (p['success_rate'] - diss):+.1f} points)"
+                + ("" if orig is None else
+                   f"; under the original code's error model {100 * orig:.1f} % "
+                   f"({100 * (orig - diss):+.1f} points)") + ".")
+    for (env, task, m), diss in DISSERTATION_STATED.items():
+        r = next((r for r in rows if (r["env"], r["task"], r["method"]) == (env, task, m)), None)
+        if r is not None:
+            orig = r.get("success_original_code")
+            lines.append(f"- {task} in the {env} ({m}): the text states {100 * diss:.0f} %; "
+                         f"ours {100 * r['success_rate']:.1f} %"
+                         + ("" if not orig else
+                            f" ({100 * float(np.mean(orig)):.1f} % without base error)") + ".")
+    worst = sorted((r for r in rows if r["method"] == "toc"), key=lambda r: r["success_rate"])[:4]
+    if worst:
+        lines.append("- TOC's weakest pairs here: " + ", ".join(
+            f"{r['task']} in the {r['env']} {100 * r['success_rate']:.1f} %" for r in worst) + ".")
+    lines += ["", "Why we think they differ (see docs/chapter2_paper/README.md for the "
+              "measurements behind each point):", "",
+              "- The error model. The dissertation's text adds robot base error (1 cm, 5 deg); "
+              "the original's Monte Carlo code drew it and then set it to 0 and used a 2.5 deg "
+              "wheelchair yaw. A 5 deg heading error moves a goal 0.8 m from the base by 7 cm, "
+              "the column above measures how much of the gap that explains.",
+              "- The models. Our person is a capsule model built from anthropometric tables, "
+              "not the original's meshes; goals sit 2-9 cm off its skin, the margins (3 cm "
+              "furniture, person cross-sections +30 %) act on different shapes, and the bed, "
+              "wall and wheelchair are boxes fitted to the original's dimensions.",
+              "- The search. TOC's objective has many optima within 1e-4 of each other whose "
+              "success under error differs widely; which one CMA-ES ends in depends on the "
+              "seed, so a single run per task (the protocol) gives a noisy per-task figure.",
+              ""]
+    return lines
 
 
 def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:

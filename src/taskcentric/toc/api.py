@@ -17,7 +17,7 @@ from taskcentric import __version__
 from taskcentric.errors import InvalidInputError
 from taskcentric.models.scene import Scene
 from taskcentric.tasks import load_task
-from taskcentric.toc.montecarlo import MonteCarloResult, monte_carlo
+from taskcentric.toc.montecarlo import ERROR_MODELS, MonteCarloResult, monte_carlo
 from taskcentric.toc.result import config_from_json, config_to_json
 from taskcentric.toc.robust import RobustTocScorer
 from taskcentric.toc.scoring import TocScorer
@@ -132,11 +132,16 @@ def evaluate(
     seed: int = 0,
     progress: Callable[[int], None] | None = None,
     scene: Scene | None = None,
+    error_model: str = "dissertation",
 ) -> MonteCarloResult:
-    """Monte Carlo success of a result dict's configurations (exact test models)."""
+    """Monte Carlo success of a result dict's configurations (exact test models) under
+    one of :data:`~taskcentric.toc.montecarlo.ERROR_MODELS`."""
+    if error_model not in ERROR_MODELS:
+        raise InvalidInputError("--error-model", error_model, choices=ERROR_MODELS)
     spec = load_task(result.get("task_source", result["task"]))
     scene = scene or make_scene(result.get("env_source", result["env"]),
                                 result.get("person", "male_50th"), variant="exact")
     configs = [config_from_json(c, f"configs[{i}]") for i, c in enumerate(result["configs"])]
     return monte_carlo(scene, spec, configs, trials=trials, seed=seed,
-                       nominal=result.get("uncontrollable") or None, progress=progress)
+                       nominal=result.get("uncontrollable") or None, progress=progress,
+                       **ERROR_MODELS[error_model])

@@ -7,6 +7,11 @@ robot base (room ``robot.error``: x, y 1 cm, yaw 5 deg). Each trial uses the
 exact (test) geometry: a goal counts as reached when some configuration of the
 set (and some free-parameter value) has a collision-free IK solution to it;
 the trial succeeds when every goal is reached.
+
+Two error models (``ERROR_MODELS``): ``dissertation``, the one above, as the
+text states it; ``original_code``, what the original's Monte Carlo code ran
+(original_system.md §7): no base error (drawn, then set to 0) and a wheelchair
+yaw of 2.5 deg.
 """
 
 from __future__ import annotations
@@ -21,6 +26,11 @@ from taskcentric.errors import InvalidInputError
 from taskcentric.models.scene import Scene
 from taskcentric.tasks.spec import TaskSpec
 from taskcentric.toc.scoring import TocScorer
+
+ERROR_MODELS: dict[str, dict] = {
+    "dissertation": {"base_error": True, "person_sigma": {}},
+    "original_code": {"base_error": False, "person_sigma": {"person/yaw": float(np.radians(2.5))}},
+}
 
 
 @dataclass(frozen=True)
@@ -51,12 +61,14 @@ def monte_carlo(
     nominal: Mapping[str, float] | None = None,
     base_error: bool = True,
     person_error: bool = True,
+    person_sigma: Mapping[str, float] | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> MonteCarloResult:
     """Success rate and accuracy of ``configs`` over ``trials`` sampled errors.
 
     ``scene`` should be the exact variant. ``nominal`` gives the estimated
-    uncontrollable values (default: each parameter's nominal value).
+    uncontrollable values (default: each parameter's nominal value);
+    ``person_sigma`` overrides the room's sigma of some of them.
     """
     if trials < 1:
         raise InvalidInputError("--trials", trials, "a positive number of trials")
@@ -75,7 +87,7 @@ def monte_carlo(
         h = dict(nominal)
         if person_error:
             for name, p in unc.items():
-                h[name] = nominal[name] + rng.normal(0.0, p.sigma)
+                h[name] = nominal[name] + rng.normal(0.0, (person_sigma or {}).get(name, p.sigma))
         scorer.uncontrollable = h
         reached = np.zeros(n, dtype=bool)
         for c in configs:
