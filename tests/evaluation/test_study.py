@@ -6,6 +6,7 @@ import time
 import pytest
 
 from taskcentric.errors import InvalidInputError
+from taskcentric.evaluation.methods import METHODS
 from taskcentric.evaluation.study import CSV_COLUMNS, run_study, study_pairs
 
 
@@ -17,22 +18,34 @@ def test_pairs_follow_the_dissertation():
         study_pairs(["bed"], ["wiping_nose"])
 
 
-def test_study_writes_outputs_and_resumes(tmp_path):
-    kw = dict(envs=("bed",), tasks=("wiping_mouth",), methods=("toc", "ik"), budget="quick",
+@pytest.mark.slow
+def test_quick_study_of_two_tasks_with_every_method_writes_outputs_and_resumes(tmp_path):
+    kw = dict(envs=("bed",), tasks=("wiping_mouth", "cleaning_arms"), budget="quick",
               trials=12, seed=0)
     t0 = time.perf_counter()
     res = run_study(tmp_path, **kw)
     first = time.perf_counter() - t0
     rows = list(csv.DictReader(open(tmp_path / "results.csv")))
     assert tuple(rows[0]) == CSV_COLUMNS
-    assert {r["method"] for r in rows} == {"toc", "ik"}
-    ik = next(r for r in rows if r["method"] == "ik")
-    assert 0.0 <= float(ik["p_value_vs_toc"]) <= 1.0
-    assert 0.0 <= float(ik["success_rate"]) <= 1.0
-    assert "## Pooled" in (tmp_path / "report.md").read_text()
+    assert {r["method"] for r in rows} == set(METHODS) and len(rows) == 2 * len(METHODS)
+    for r in rows:
+        assert 0.0 <= float(r["success_rate"]) <= 1.0
+        assert (r["p_value_vs_toc"] == "") == (r["method"] == "toc")
+        if r["method"] != "toc":
+            assert 0.0 <= float(r["p_value_vs_toc"]) <= 1.0
+        # baselines choose one configuration, TOC and toc_robust one or two
+        assert int(r["n_configs"]) == 1 or r["method"] in ("toc", "toc_robust")
+    report = (tmp_path / "report.md").read_text()
+    for section in ("## Pooled", "## Differences from the dissertation", "Fig. 2.13",
+                    "robustness_bed_cleaning_arms.png", "robustness_bed_cleaning_arms_robust.png"):
+        assert section in report
     assert (tmp_path / "success_bed.png").stat().st_size > 10_000
+    pooled = res.pooled
+    assert pooled["toc"]["p_value_vs_toc"] is None
+    assert pooled["ik"]["p_value_vs_toc_robust"] is not None
+    assert 0.0 <= pooled["toc"]["success_original_code"] <= 1.0
     # the same trials for every method of a pair: paired comparisons
-    assert len(res.rows[0]["success"]) == len(res.rows[1]["success"]) == 12
+    assert {len(r["success"]) for r in res.rows} == {12}
     t0 = time.perf_counter()
     again = run_study(tmp_path, **kw)  # everything is in the store: nothing recomputed
     assert time.perf_counter() - t0 < first / 3

@@ -164,3 +164,36 @@ def test_posed_collision_checks_equal_kinematic_ones(inflated):
                       for g in G])
     assert ref.any() and (~ref).any()
     np.testing.assert_array_equal(posed, ref)
+
+
+def test_end_effector_meets_the_exact_person_the_arm_the_inflated_one(exact, inflated):
+    """In the optimization variant the gripper may come within the person's margin (a
+    goal lies on the skin) but the rest of the arm may not."""
+    values = {"base_x": 0.9, "base_y": -0.85, "base_theta": np.pi / 2, "torso": 0.2,
+              "bed/head_rest": 0.0, "bed/height": 0.0}
+    down = np.array([[0, 1, 0], [0, 0, -1], [-1, 0, 0]], float)  # tool x pointing down
+    verdicts = {}
+    for name, scene in (("exact", exact), ("inflated", inflated)):
+        scene.configure(values)
+        g = scene.model.geom("person/chest").id
+        r, half = _geom_size(exact, "person/chest")[:2]  # exact radius; the capsule runs along y
+        y = -0.1  # within the arm's reach: on the chest's rounded end
+        skin = np.sqrt(r**2 - (abs(y) - half) ** 2)
+        # fingertips (2 cm past the tool frame) 1.5 cm above the exact skin: inside the
+        # inflated chest (+30 % of its radius, 3.7 cm), outside the exact one
+        tool = scene.data.geom_xpos[g] + [0.0, y, skin + 0.035]
+        q = _ik_to_world(scene, make_transform(tool, down))
+        assert len(q)
+        verdicts[name] = scene.arm_collides(q)
+    assert not verdicts["exact"].any() and not verdicts["inflated"].any()
+    # which geoms meet which: the inflated person (bit 4) only the arm links but the
+    # end effector; its exact twins (bit 2) only the end effector
+    m = inflated.model
+    inflated.begin_arm_checks("left")
+    fingers, forearm = m.geom("robot/left_fingers").id, m.geom("robot/left_forearm").id
+    chest, twin = m.geom("person/chest").id, m.geom("person/chest~exact").id
+    meets = lambda a, b: bool(m.geom_contype[a] & m.geom_conaffinity[b])  # noqa: E731
+    assert meets(forearm, chest) and not meets(forearm, twin)
+    assert meets(fingers, twin) and not meets(fingers, chest)
+    assert "person/chest~exact" not in {a for a, _, _ in exact.contacts()}
+    assert exact.model.ngeom < m.ngeom  # the exact variant has no twins
