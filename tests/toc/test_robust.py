@@ -29,8 +29,8 @@ def test_the_score_is_the_mean_of_toc_scores_over_the_draws(scene):
         per = plain.score_configs([rob._perturbed(c, d, j) for j, c in enumerate([GOOD_WIPE,
                                                                                   other])])
         by_hand.append(combine(per, plain.weights).subset_scores)
-    mean = {s: np.mean([b[s] for b in by_hand]) for s in by_hand[0]}
-    assert got.score == pytest.approx(max(mean.values()), abs=1e-4)  # batching order
+    mean = {s: np.mean([max(b[s], 0.0) for b in by_hand]) for s in by_hand[0]}
+    assert got.score == pytest.approx(max(mean.values()), abs=1e-12)
     assert got.used == max(mean, key=mean.get)
     # draw 0 is the error-free case, the others move the person and each base
     assert rob._perturbed(GOOD_WIPE, 0, 0) == GOOD_WIPE

@@ -19,7 +19,7 @@ from taskcentric.models.scene import Scene
 from taskcentric.tasks import load_task
 from taskcentric.toc.montecarlo import ERROR_MODELS, MonteCarloResult, monte_carlo
 from taskcentric.toc.result import config_from_json, config_to_json
-from taskcentric.toc.robust import RobustTocScorer
+from taskcentric.toc.robust import VALIDATION_SAMPLES, RobustTocScorer, select_by_validation
 from taskcentric.toc.scoring import TocScorer
 from taskcentric.toc.search import SearchSettings, TocSearch
 
@@ -89,6 +89,10 @@ def optimize(
     settings = dataclasses.replace(SearchSettings.for_budget(budget), target=target)
     search = TocSearch(scorer, bounds=all_bounds, settings=settings, seed=seed, progress=progress)
     res = search.search(max_configs)
+    validation = None
+    if robust_samples:
+        res, validation = _validate_robust(search, res, scene, spec, all_bounds, settings, seed,
+                                           max_configs, progress, kw)
     return {
         "task": spec.name,
         "env": scene.room.name,
@@ -103,6 +107,7 @@ def optimize(
         "budget": budget,
         "objective": objective,
         "robust_samples": robust_samples,
+        "validation": validation,
         "n_configs": len(res.configs),
         "reason": res.reason,
         "arm": scorer.arm,
@@ -123,6 +128,29 @@ def optimize(
             for pc in res.score.per_config
         ],
     }
+
+
+def _validate_robust(search, res, scene, spec, bounds, settings, seed, max_configs, progress,
+                     kw) -> tuple[Any, dict[str, Any]]:
+    """toc_robust's last step: a plain TOC search with the same seed, then the set of
+    every run of both searches with the best expected score on held-out draws."""
+    plain_search = TocSearch(TocScorer(scene, spec, **kw), bounds=bounds, settings=settings,
+                             seed=seed, progress=progress)
+    plain = plain_search.search(max_configs)
+    runs = ([dataclasses.replace(r, label=f"robust/{r.label}") for r in res.runs]
+            + [dataclasses.replace(r, label=f"toc/{r.label}") for r in plain.runs])
+    candidates = [(r.label, search.decode(r.x)) for r in runs]
+    idx, sc, scores = select_by_validation(scene, spec, candidates, seed=seed,
+                                           max_configs=max_configs, **kw)
+    label, configs = candidates[idx]
+    chosen = [configs[i] for i in sc.used]
+    reason = (f"{len(chosen)} configuration(s) of run {label}: the best expected score "
+              f"({sc.score:.4f}, expected reach {sc.reachability:.3f}) on "
+              f"{VALIDATION_SAMPLES} held-out draws of the error model among "
+              f"{len(candidates)} runs of the robust and the plain search")
+    res = dataclasses.replace(res, configs=chosen, score=sc, runs=runs, reason=reason,
+                              evaluations=res.evaluations + plain.evaluations)
+    return res, {"samples": VALIDATION_SAMPLES, "chosen": label, "scores": scores}
 
 
 def evaluate(

@@ -9,12 +9,26 @@ draws from (the room's person ``sigma``s and the robot's base ``error``), by a
 sample average over ``K`` fixed draws (common random numbers for the whole
 search, so CMA-ES sees one deterministic objective)::
 
-    S_robust(R) = 1/K sum_d max_{subset} S(R + e_d, h + u_d)
+    S_robust(R) = max_{subset} 1/K sum_d max(S(R_subset + e_d, h + u_d), 0)
 
 with draw 0 the error-free case, ``u_d`` a person offset and ``e_d`` one base
-error per configuration of the set. The best subset is chosen on the average,
+error per configuration of the set; a draw where nothing is reached counts 0
+(when no draw reaches anything, the mean of TOC's negative heuristics guides the
+search instead). The best subset is chosen on the average,
 so a second configuration is kept only when it helps in expectation. The draws
 come from the search seed, never from the evaluation's trial seed.
+
+A handful of draws can be overfitted: CMA-ES finds sets that pass exactly those
+draws (measured: feeding in the bed, one goal, 8 draws: expected score 0.989,
+Monte Carlo success 63.5 % against plain TOC's 90 %). So the method ends with
+model selection on held-out draws: :func:`select_by_validation` scores every
+candidate set (each CMA-ES run's set of the robust search and of a plain TOC
+search with the same seed) on ``VALIDATION_SAMPLES`` fresh draws of another
+stream and keeps the best.
+
+The scene is TOC's optimization scene, its margins included, although the base
+margin stands in for the base error drawn here: measured on feeding in the bed
+(quick budget, 200 trials), without the base margin 91.5 % success, with it 90 %.
 """
 
 from __future__ import annotations
@@ -27,6 +41,8 @@ from taskcentric.errors import InvalidInputError
 from taskcentric.toc.scoring import SetScore, TocScorer, combine
 
 BASE_KEYS = {"base_x": "x", "base_y": "y", "base_theta": "theta"}
+VALIDATION_SAMPLES = 64  # held-out draws that choose among the candidate sets
+SEARCH_STREAM, VALIDATION_STREAM = 0x70B57, 0x7A11D
 
 
 class RobustTocScorer(TocScorer):
@@ -34,18 +50,18 @@ class RobustTocScorer(TocScorer):
 
     Args:
         samples: draws of the error model, the error-free one included (>= 2).
-        seed: seed of the draws.
+        seed: seed of the draws; ``stream`` tells the search's draws from held-out ones.
         max_configs: the largest set that will be scored (one base error per slot).
         Others as :class:`TocScorer`.
     """
 
     def __init__(self, scene, task, *, samples: int = 8, seed: int = 0, max_configs: int = 2,
-                 **kw) -> None:
+                 stream: int = SEARCH_STREAM, **kw) -> None:
         super().__init__(scene, task, **kw)
         if not isinstance(samples, int) or samples < 2:
             raise InvalidInputError("robust samples", samples,
                                     "an integer >= 2 (the error-free case and one draw or more)")
-        rng = np.random.default_rng([int(seed), 0x70B57])
+        rng = np.random.default_rng([int(seed), int(stream)])
         unc = {n: p for n, p in scene.parameters.items()
                if p.role == "uncontrollable" and p.sigma > 0}
         err = scene.room.robot.error
@@ -84,7 +100,7 @@ class RobustTocScorer(TocScorer):
             for _ in range(self.samples):
                 draws.append(combine(scores[i:i + n], self.weights, self.beta))
                 i += n
-            mean = {sub: float(np.mean([dr.subset_scores[sub] for dr in draws]))
+            mean = {sub: _expected([dr.subset_scores[sub] for dr in draws])
                     for sub in draws[0].subset_scores}
             best = max(mean, key=lambda s: (mean[s], -len(s)))
             used = [dr for dr in draws]
@@ -94,6 +110,14 @@ class RobustTocScorer(TocScorer):
         return out
 
 
+def _expected(scores: Sequence[float]) -> float:
+    """The mean over draws, a draw where nothing is reached counting 0; when nothing
+    is reached in any draw, the mean of the (negative) heuristics that guide the
+    search toward the goals."""
+    s = np.asarray(scores, dtype=float)
+    return float(np.maximum(s, 0.0).mean()) if (s > 0).any() else float(s.mean())
+
+
 def _subset_terms(score: SetScore, sub: tuple[int, ...], weights) -> tuple[float, float]:
     """(P_R, P_M) of subset ``sub`` of one draw's per-configuration results."""
     per = [score.per_config[i] for i in sub]
@@ -101,3 +125,25 @@ def _subset_terms(score: SetScore, sub: tuple[int, ...], weights) -> tuple[float
     manip = np.max([p.manip for p in per], axis=0)
     value = np.max([p.goal_values() for p in per], axis=0)
     return float(weights @ value), float(weights @ (manip * reached))
+
+
+def select_by_validation(
+    scene,
+    task,
+    candidates: Sequence[tuple[str, Sequence[Mapping[str, float]]]],
+    *,
+    seed: int,
+    max_configs: int = 2,
+    samples: int = VALIDATION_SAMPLES,
+    **kw,
+) -> tuple[int, SetScore, dict[str, float]]:
+    """The candidate set with the best expected score on ``samples`` held-out draws
+    (plus the error-free case): (its index, its score, every candidate's score).
+    Ties go to the earlier candidate."""
+    if not candidates:
+        raise InvalidInputError("candidates", candidates, "at least one candidate set")
+    val = RobustTocScorer(scene, task, samples=samples + 1, seed=seed, max_configs=max_configs,
+                          stream=VALIDATION_STREAM, **kw)
+    scores = val.score_sets([c for _, c in candidates])
+    best = max(range(len(scores)), key=lambda i: (scores[i].score, -i))
+    return best, scores[best], {label: s.score for (label, _), s in zip(candidates, scores)}

@@ -124,6 +124,10 @@ class TocScorer:
                     "uncontrollable parameter", k, choices=scene.parameter_names("uncontrollable")
                 )
         self.uncontrollable = unc
+        # every configuration is scored from the nominal person unless it says otherwise
+        # (the scene keeps the values of parameters a call leaves out)
+        self._nominal = {n: p.default for n, p in scene.parameters.items()
+                         if p.role == "uncontrollable"}
         free = [p for p in scene.parameters.values() if p.role == "free"]
         grids = [p.values or (p.default,) for p in free]
         self.free_names = [p.name for p in free]
@@ -146,7 +150,8 @@ class TocScorer:
             st = {"best_h": -np.inf, "status": "unreached", "ok": False}
             for b in self.free_grid:
                 # a configuration's own uncontrollable values (robust scoring) win
-                values = {**self.uncontrollable, **config, **dict(zip(self.free_names, b))}
+                values = {**self._nominal, **self.uncontrollable, **config,
+                          **dict(zip(self.free_names, b))}
                 self.scene.configure(values, arm=self.arm)
                 goals = self.scene.goals_world(self.task)
                 d = float(np.linalg.norm(goals[:, :2, 3] - base_xy, axis=1).min())
