@@ -58,3 +58,19 @@ def test_bad_sample_counts_and_sets(scene):
     rob = RobustTocScorer(scene, task, samples=2, max_configs=1)
     with pytest.raises(InvalidInputError, match="at most 1"):
         rob.score_set([GOOD_WIPE, GOOD_WIPE])
+
+
+def test_validation_keeps_the_candidate_with_the_best_held_out_expected_score(scene):
+    from taskcentric.toc.robust import select_by_validation
+
+    task = load_task("wiping_mouth")
+    far = {**GOOD_WIPE, "base_x": 2.9, "base_y": 1.6}
+    cands = [("far", [far]), ("good", [GOOD_WIPE]), ("good_again", [GOOD_WIPE])]
+    idx, sc, scores = select_by_validation(scene, task, cands, seed=0, samples=6)
+    assert idx == 1 and list(scores) == ["far", "good", "good_again"]  # ties: the earlier
+    assert scores["far"] < 0 < scores["good"] == sc.score
+    # held-out draws: another stream than the search's
+    search = RobustTocScorer(scene, task, samples=7, seed=0)
+    assert search.score_set([GOOD_WIPE]).score != pytest.approx(sc.score, abs=1e-9)
+    with pytest.raises(InvalidInputError, match="candidate"):
+        select_by_validation(scene, task, [], seed=0)

@@ -78,6 +78,7 @@ def test_user_task_and_person_files(tmp_path, capsys):
     (["toc", "optimize", "--bound", "bed/tilt=0,1", "--out", "x"], "bed/head_rest"),
     (["toc", "optimize", "--bound", "base_y=1,0", "--out", "x"], "LO <= HI"),
     (["toc", "optimize", "--max-configs", "3", "--out", "x"], "1 or 2"),
+    (["toc", "optimize", "--robust-samples", "1", "--out", "x"], "draws >= 2"),
     (["toc", "evaluate", "--result", "missing.json"], "no such result file"),
     (["toc", "evaluate", "--result", "README.md"], "not valid JSON"),
 ])
