@@ -19,8 +19,9 @@ so a second configuration is kept only when it helps in expectation. The draws
 come from the search seed, never from the evaluation's trial seed.
 
 A handful of draws can be overfitted: CMA-ES finds sets that pass exactly those
-draws (measured: feeding in the bed, one goal, 8 draws: expected score 0.989,
-Monte Carlo success 63.5 % against plain TOC's 90 %). So the method ends with
+draws (measured with a first version, before the held-out step and two fixes to
+the draws: feeding in the bed, one goal, 8 draws: expected score 0.989, Monte
+Carlo success 63.5 % against plain TOC's 90 %). So the method ends with
 model selection on held-out draws: :func:`select_by_validation` scores every
 candidate set (each CMA-ES run's set of the robust search and of a plain TOC
 search with the same seed) on ``VALIDATION_SAMPLES`` fresh draws of another
