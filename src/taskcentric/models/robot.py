@@ -472,7 +472,7 @@ def add_robot(
     parent_body = torso
     for jd in robot.head_joints:
         b = parent_body.add_body()
-        b.name = f"{prefix}{jd.name.removesuffix('_joint')}_link"
+        b.name = link_body_name(jd.name, prefix)
         b.pos = jd.origin
         _add_joint(b, jd, f"{prefix}{jd.name}")
         for s in robot.head_collision:
@@ -491,7 +491,7 @@ def add_robot(
         parent_body = torso
         for jd in arm.joints:
             b = parent_body.add_body()
-            b.name = f"{prefix}{jd.name.removesuffix('_joint')}_link"
+            b.name = link_body_name(jd.name, prefix)
             b.pos = jd.origin
             # Small inertias keep the model valid for rendering/simulation later.
             b.mass = 1.0
@@ -507,6 +507,11 @@ def add_robot(
         site.pos = arm.tool_offset
         site.size = [0.01, 0, 0]
         site.group = 3
+
+
+def link_body_name(joint_name: str, prefix: str = ROBOT_PREFIX) -> str:
+    """The MuJoCo body a joint moves: ``l_shoulder_pan_joint`` -> ``robot/l_shoulder_pan_link``."""
+    return f"{prefix}{joint_name.removesuffix('_joint')}_link"
 
 
 def arm_joint_names(robot: RobotDesc, side: str, prefix: str = ROBOT_PREFIX) -> list[str]:

@@ -34,6 +34,7 @@ from taskcentric.models.robot import (
     RobotDesc,
     add_robot,
     arm_joint_names,
+    link_body_name,
     load_robot,
 )
 from taskcentric.spatial import invert_transform, make_transform
@@ -150,7 +151,7 @@ class Scene:
             for joint in self.robot.arm(side).joints[:2]:
                 ex = spec.add_exclude()
                 ex.bodyname1 = f"{ROBOT_PREFIX}torso_lift_link"
-                ex.bodyname2 = f"{ROBOT_PREFIX}{joint.name.removesuffix('_joint')}_link"
+                ex.bodyname2 = link_body_name(joint.name)
         self.spec = spec
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
@@ -270,8 +271,8 @@ class Scene:
 
     def shoulder_world(self, side: str | None = None) -> FloatArray:
         """World position [m] of the arm's shoulder (the lift joint), ``(3,)``."""
-        lift = self.robot.arm(side or self.active_arm).joints[1].name.removesuffix("_joint")
-        return self.data.xpos[self.model.body(f"{ROBOT_PREFIX}{lift}_link").id].copy()
+        lift = self.robot.arm(side or self.active_arm).joints[1].name
+        return self.data.xpos[self.model.body(link_body_name(lift)).id].copy()
 
     def tool_world(self, side: str | None = None) -> FloatArray:
         s = self.model.site(f"{ROBOT_PREFIX}tool_{side or self.active_arm}").id
@@ -297,11 +298,8 @@ class Scene:
         self._is_twin = np.array([n.endswith(human.EXACT_SUFFIX) for n in names])
         twinned = {n.removesuffix(human.EXACT_SUFFIX) for n in np.array(names)[self._is_twin]}
         self._is_inflated = np.array([n in twinned for n in names])
-        tool_bodies = [
-            m.body(f"{ROBOT_PREFIX}{self.robot.arm(side).joints[-1].name.removesuffix('_joint')}"
-                   "_link").id
-            for side in self.robot.arms
-        ]
+        tool_bodies = [m.body(link_body_name(self.robot.arm(side).joints[-1].name)).id
+                       for side in self.robot.arms]
         self._is_tool = np.isin(m.geom_bodyid, tool_bodies) & self._is_robot
         collidable = collidable & ~self._is_twin
         self._env = (collidable & ~self._is_robot) | (is_ray if rays_block else False)
@@ -375,8 +373,8 @@ class Scene:
     def _reachable_obstacles(self, side: str) -> NDArray[np.bool_]:
         """Geoms whose bounding sphere comes within the arm's reach of its pan axis
         origin in the current state (planes, with no bounding sphere, always)."""
-        first = self.robot.arm(side).joints[0].name.removesuffix("_joint")
-        centre = self.data.xpos[self.model.body(f"{ROBOT_PREFIX}{first}_link").id]
+        first = self.robot.arm(side).joints[0].name
+        centre = self.data.xpos[self.model.body(link_body_name(first)).id]
         d = np.linalg.norm(self.data.geom_xpos - centre, axis=1)
         rb = self._geom_rbound
         return (rb <= 0) | (d - rb <= self._arm_reach[side])
@@ -397,8 +395,7 @@ class Scene:
         """The arm's collision geoms: ids ``(k,)``, the arm link (joint index) each rides
         on ``(k,)``, and their poses in that link ``link_T_geom`` ``(k, 4, 4)``."""
         m = self.model
-        links = {f"{ROBOT_PREFIX}{j.name.removesuffix('_joint')}_link": i
-                 for i, j in enumerate(self.robot.arm(side).joints)}
+        links = {link_body_name(j.name): i for i, j in enumerate(self.robot.arm(side).joints)}
         ids, owner, local = [], [], []
         for g in np.flatnonzero(self._collidable & (self._arm_of == side)):
             body = m.body(int(m.geom_bodyid[g])).name

@@ -78,6 +78,7 @@ def monte_carlo(
     unc = {n: p for n, p in scene.parameters.items() if p.role == "uncontrollable"}
     nominal = {n: float((nominal or {}).get(n, p.default)) for n, p in unc.items()}
     err = scene.room.robot.error
+    sig_person = {n: (person_sigma or {}).get(n, p.sigma) for n, p in unc.items()}
     sig_base = np.array([err.get("x", 0.0), err.get("y", 0.0), err.get("theta", 0.0)])
     scorer = TocScorer(scene, task)
     n = task.n_goals
@@ -86,8 +87,8 @@ def monte_carlo(
     for t in range(trials):
         h = dict(nominal)
         if person_error:
-            for name, p in unc.items():
-                h[name] = nominal[name] + rng.normal(0.0, (person_sigma or {}).get(name, p.sigma))
+            for name in unc:
+                h[name] = nominal[name] + rng.normal(0.0, sig_person[name])
         scorer.uncontrollable = h
         reached = np.zeros(n, dtype=bool)
         for c in configs:

@@ -39,7 +39,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from taskcentric.errors import InvalidInputError
-from taskcentric.toc.scoring import SetScore, TocScorer, combine
+from taskcentric.toc.scoring import SetScore, TocScorer, combine, subset_terms
 
 BASE_KEYS = {"base_x": "x", "base_y": "y", "base_theta": "theta"}
 VALIDATION_SAMPLES = 64  # held-out draws that choose among the candidate sets
@@ -78,19 +78,23 @@ class RobustTocScorer(TocScorer):
 
     def _perturbed(self, config: Mapping[str, float], d: int, slot: int) -> dict[str, float]:
         c = dict(config)
+        where = {**self._nominal, **self.uncontrollable}
         for name, du in self.person_draws[d].items():
-            c[name] = self.uncontrollable.get(name, self.scene.parameters[name].default) + du
+            c[name] = where[name] + du
         for k, de in self.base_draws[d][slot].items():
             c[k] += de
         return c
 
-    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> list[SetScore]:
+    def check_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> None:
+        """As TocScorer's, and no set larger than the draws have base errors for."""
+        super().check_sets(sets)
         for c in sets:
-            if not c:
-                raise InvalidInputError("configs", c, "at least one configuration")
             if len(c) > len(self.base_draws[0]):
                 raise InvalidInputError("configs", len(c),
                                         f"at most {len(self.base_draws[0])} configurations")
+
+    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> list[SetScore]:
+        self.check_sets(sets)
         flat = [self._perturbed(c, d, j) for cs in sets for d in range(self.samples)
                 for j, c in enumerate(cs)]
         scores = self.score_configs(flat)
@@ -104,10 +108,10 @@ class RobustTocScorer(TocScorer):
             mean = {sub: _expected([dr.subset_scores[sub] for dr in draws])
                     for sub in draws[0].subset_scores}
             best = max(mean, key=lambda s: (mean[s], -len(s)))
-            used = [dr for dr in draws]
-            pr = float(np.mean([_subset_terms(dr, best, self.weights)[0] for dr in used]))
-            pm = float(np.mean([_subset_terms(dr, best, self.weights)[1] for dr in used]))
-            out.append(SetScore(mean[best], pr, pm, best, mean, draws[0].per_config))
+            pr, pm = np.mean([subset_terms(dr.per_config, best, self.weights) for dr in draws],
+                             axis=0)
+            out.append(SetScore(mean[best], float(pr), float(pm), best, mean,
+                                draws[0].per_config))
         return out
 
 
@@ -117,15 +121,6 @@ def _expected(scores: Sequence[float]) -> float:
     search toward the goals."""
     s = np.asarray(scores, dtype=float)
     return float(np.maximum(s, 0.0).mean()) if (s > 0).any() else float(s.mean())
-
-
-def _subset_terms(score: SetScore, sub: tuple[int, ...], weights) -> tuple[float, float]:
-    """(P_R, P_M) of subset ``sub`` of one draw's per-configuration results."""
-    per = [score.per_config[i] for i in sub]
-    reached = np.logical_or.reduce([p.reached for p in per])
-    manip = np.max([p.manip for p in per], axis=0)
-    value = np.max([p.goal_values() for p in per], axis=0)
-    return float(weights @ value), float(weights @ (manip * reached))
 
 
 def select_by_validation(

@@ -198,11 +198,15 @@ class TocScorer:
         """The score of a set of configurations (best over its non-empty subsets)."""
         return self.score_sets([configs])[0]
 
-    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> list[SetScore]:
-        """Scores of many sets, every configuration of all of them in one batch."""
+    def check_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> None:
+        """Every set to score has at least one configuration."""
         for c in sets:
             if not c:
                 raise InvalidInputError("configs", c, "at least one configuration")
+
+    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> list[SetScore]:
+        """Scores of many sets, every configuration of all of them in one batch."""
+        self.check_sets(sets)
         flat = [c for cs in sets for c in cs]
         scores = self.score_configs(flat)
         out, i = [], 0
@@ -220,11 +224,7 @@ def combine(per: Sequence[ConfigScore], weights: FloatArray, beta_n=beta) -> Set
     subset_scores: dict[tuple[int, ...], float] = {}
     for size in range(1, n + 1):
         for sub in itertools.combinations(range(n), size):
-            reached = np.logical_or.reduce([per[i].reached for i in sub])
-            manip = np.max([per[i].manip for i in sub], axis=0)
-            value = np.max([per[i].goal_values() for i in sub], axis=0)
-            pr = float(weights @ value)
-            pm = float(weights @ (manip * reached))
+            pr, pm = subset_terms(per, sub, weights)
             if pr > 0:
                 s = ALPHA * pr + beta_n(size) * pm
             else:
@@ -234,6 +234,16 @@ def combine(per: Sequence[ConfigScore], weights: FloatArray, beta_n=beta) -> Set
                 best = (s, pr, pm, sub)
     assert best is not None
     return SetScore(best[0], best[1], best[2], best[3], subset_scores, tuple(per))
+
+
+def subset_terms(per: Sequence[ConfigScore], sub: Sequence[int],
+                 weights: FloatArray) -> tuple[float, float]:
+    """(P_R, P_M) of the configurations ``sub`` of ``per`` together: each goal counts
+    by the best of them (Eq. 2.3-2.4, 2.8-2.9)."""
+    reached = np.logical_or.reduce([per[i].reached for i in sub])
+    manip = np.max([per[i].manip for i in sub], axis=0)
+    value = np.max([per[i].goal_values() for i in sub], axis=0)
+    return float(weights @ value), float(weights @ (manip * reached))
 
 
 def controllable_names(scene: Scene) -> list[str]:
