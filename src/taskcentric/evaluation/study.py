@@ -422,7 +422,7 @@ def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
     for env in sorted({r["env"] for r in rows}):
         mine = [r for r in rows if r["env"] == env]
         tasks = sorted({r["task"] for r in mine})
-        fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(tasks)), 4))
+        fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(tasks)), 4.6))
         wdt = 0.8 / len(methods)
         for i, m in enumerate(methods):
             vals, errs = [], []
@@ -436,8 +436,10 @@ def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
         ax.set_xticks(np.arange(len(tasks)), [t.replace("_", "\n") for t in tasks], fontsize=8)
         ax.set_ylabel("Monte Carlo success [%]")
         ax.set_ylim(0, 105)
-        ax.set_title(f"TOC vs baselines: {env}")
-        ax.legend(fontsize=8, ncol=len(methods), loc="upper center", bbox_to_anchor=(0.5, -0.18))
+        ax.set_title(f"TOC vs baselines: {env}", pad=22)
+        # above the axes: below them it would cover the wrapped task names
+        ax.legend(fontsize=8, ncol=len(methods), loc="lower center", bbox_to_anchor=(0.5, 1.0),
+                  frameon=False)
         fig.tight_layout()
         name = f"success_{env}.png"
         fig.savefig(out / name, dpi=120)
