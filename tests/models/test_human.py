@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import mujoco
@@ -15,6 +16,7 @@ from taskcentric.models.human import (
     BODY_JOINTS,
     EXACT_SUFFIX,
     FRAMES,
+    HEAD_SINK,
     JOINT_NAMES,
     LENGTH_FIELDS,
     SUPINE_ARM_SINK,
@@ -22,6 +24,7 @@ from taskcentric.models.human import (
     add_person,
     apply_posture,
     body_with_overrides,
+    calibration,
     default_body,
     default_profile,
     frame_world_poses,
@@ -274,7 +277,10 @@ ARM_GEOMS = ("upper_arm", "forearm", "hand")
 
 
 def allowed_sink(name):
-    """The arms press into the soft mattress by SUPINE_ARM_SINK; nothing else may sink."""
+    """The arms press into the soft mattress by SUPINE_ARM_SINK, the head by HEAD_SINK;
+    nothing else may sink."""
+    if name == "person/head":
+        return HEAD_SINK
     return SUPINE_ARM_SINK if any(g in name for g in ARM_GEOMS) else 0.0
 
 
@@ -465,3 +471,68 @@ def test_bed_centre_line_and_prefix():
     np.testing.assert_allclose(head[:2], [0.345, 0.3], atol=1e-6)
     with pytest.raises(UnknownNameError, match="p2/lumbar"):
         apply_posture(model, data, {"person/lumbar": 0.1})
+
+
+# --- calibration against the original mesh person ---------------------------------
+
+
+@pytest.fixture(scope="module")
+def clearances():
+    return calibration.goal_clearances()
+
+
+def test_every_chapter2_goal_has_a_clearance(clearances):
+    counts = {t: sum(c.task == t for c in clearances) for t in calibration.CHAPTER2_TASKS}
+    assert counts["cleaning_legs"] == 8 and counts["shaving"] == 8
+    assert all(n > 0 for n in counts.values()), counts
+
+
+def test_every_chapter2_goal_lies_as_far_from_the_skin_as_in_the_original(clearances):
+    worst = max(clearances, key=lambda c: abs(c.error))
+    assert abs(worst.error) < 0.015, worst
+
+
+def test_goals_lie_outside_the_inflated_person(clearances):
+    # the robot's arm links are kept out of the x1.3 person; a goal inside it would
+    # leave no room for the gripper's approach
+    worst = min(clearances, key=lambda c: c.inflated)
+    assert worst.inflated > 0.005, worst
+    assert all(c.nearest_exact > 0.03 for c in clearances)
+
+
+def test_the_pre_calibration_person_misses_the_thigh_goals():
+    # the table's "before" column: the thigh goals 2.1 cm from the skin, not 5.0
+    before = body_with_overrides(default_body(), **calibration.PRE_CALIBRATION)
+    cs = calibration.goal_clearances(("cleaning_legs",), PersonProfile("b", "male", before))
+    thigh = [c for c in cs if c.frame.startswith("thigh")]
+    assert [round(c.exact, 3) for c in thigh] == [0.021, 0.021]
+    assert all(c.error < -0.02 for c in thigh)
+
+
+def test_original_thigh_goal_distance_by_hand():
+    # (0.24, 0.20) in quad_link, 0.131 from the hip-knee line (0.41218, 0.11044),
+    # less the 0.081 radius
+    (cap,) = calibration.ORIGINAL_CAPSULES["thigh_left"]
+    u = np.array([0.41218, 0.11044]) / np.hypot(0.41218, 0.11044)
+    perp = abs(0.24 * u[1] - 0.20 * u[0])
+    assert cap.signed_distance(np.array([0.24, 0.20, 0.0])) == pytest.approx(perp - 0.081)
+    assert cap.signed_distance(np.zeros(3)) == pytest.approx(-0.081)
+
+
+def test_other_people_scale_from_the_calibrated_reference():
+    ref, female = default_body("male"), default_body("female")
+    assert female.chest_radius == pytest.approx(ref.chest_radius * 245 / 253)
+    assert female.head_radius == pytest.approx(ref.head_radius * 147 / 154)
+    k = 1.626 / 1.755
+    g = math.sqrt((62.5 / ref.mass) / k)
+    assert female.thigh_radius == pytest.approx(ref.thigh_radius * g)
+    tall = scaled_body(1.9)
+    assert tall.upper_arm_radius == pytest.approx(ref.upper_arm_radius * math.sqrt(1.9 / 1.755))
+    assert load_person("male_50th").body == ref
+
+
+def test_calibration_doc_is_up_to_date():
+    doc = Path(__file__).resolve().parents[2] / "docs" / "person_calibration.md"
+    assert doc.read_text() == calibration.calibration_report(), (
+        "run .venv/bin/python scripts/person_calibration.py"
+    )

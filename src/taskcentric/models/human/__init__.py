@@ -45,6 +45,7 @@ ending in ``_deg`` are degrees).
 from taskcentric.models.human.body import (
     EXACT_SUFFIX,
     FRAMES,
+    HEAD_SINK,
     INFLATE_FOOT,
     INFLATE_RADIUS,
     SKIN_RGBA,
@@ -93,6 +94,7 @@ __all__ = [
     "EXACT_SUFFIX",
     "FRAMES",
     "GIRTH_FIELDS",
+    "HEAD_SINK",
     "INFLATE_FOOT",
     "INFLATE_RADIUS",
     "JOINT_NAMES",

@@ -163,10 +163,20 @@ def trunk_layout(body: BodyDimensions) -> dict[str, tuple[float, float, float]]:
     return lay
 
 
+# The head's weight presses the back of the head into the mattress by this much [m]
+# (as the arms, posture.SUPINE_ARM_SINK): the neck sits that much less far forward
+# than a head resting on the back plane would need. With the head radius calibrated
+# to the original's head (0.0965 m) it keeps the head centre where the ANSUR-breadth
+# head (0.085 m) resting on the back plane put it, 2 cm above the original model's
+# head frame; the original head, 0.196 m deep about a centre 0.065 m above the
+# mattress, pressed 3.3 cm into it.
+HEAD_SINK = 0.0115
+
+
 def _head_forward(b: BodyDimensions) -> float:
     # The neck axis runs through the head centre, which sits far enough forward
-    # for the back of the head to be flush with the back plane.
-    return b.head_radius - b.back_depth
+    # for the back of the head to lie HEAD_SINK behind the back plane.
+    return b.head_radius - b.back_depth - HEAD_SINK
 
 
 def add_person(

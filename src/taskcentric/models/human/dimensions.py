@@ -37,10 +37,17 @@ class BodyDimensions:
       0.271, ankle height 0.073 (ANSUR);
     * shoulder joints 0.177 m and hip joints 0.087 m from the midline (original
       0.1753 / 0.0864, AG 0.179 / 0.089);
-    * limb radii = 0.8 x ANSUR circumference / 2 pi (circumferences are taken at
-      the largest girth; the capsule stands for the mean girth): upper arm 0.045,
-      forearm 0.040, thigh 0.080, shin 0.050; head 0.085 (head breadth 0.154,
-      length 0.200); trunk radii from chest / waist depth, breadths from ANSUR;
+    * cross-sections calibrated against the original mesh person
+      (original_system.md §2.1; docs/person_calibration.md) so that every
+      goal of the original tasks lies as far from our skin as from the
+      original's: head radius 0.0965 (original head box 0.196 deep and wide;
+      ANSUR head breadth 0.154, length 0.200), upper arm 0.051 (original
+      0.0495), forearm 0.045 (0.045), thigh 0.0655 and shin 0.054 (original
+      0.081 and 0.0585 about the joint axis; ours rest on the mattress,
+      ``leg_back_depth`` behind the joint line, so the same top surface
+      needs a thinner capsule); trunk radii half the original's upper, mid
+      and lower body depths (0.229, 0.201, 0.190; ANSUR chest and waist
+      depths 0.253 and 0.234), trunk breadths from ANSUR;
     * ``back_depth`` 0.05 m: the back surface lies this far behind the
       hip/shoulder joint line (the original model's joints sit 0.05 m above the
       mattress when supine); ``leg_back_depth`` is the same for the knee
@@ -69,23 +76,23 @@ class BodyDimensions:
     foot_length: float = 0.271
     foot_breadth: float = 0.102
     ankle_height: float = 0.073
-    head_radius: float = 0.085
+    head_radius: float = 0.0965
     # girths [m]
     back_depth: float = 0.050
     leg_back_depth: float = 0.050
     neck_radius: float = 0.050
-    pelvis_radius: float = 0.120
+    pelvis_radius: float = 0.095
     pelvis_breadth: float = 0.344
-    abdomen_radius: float = 0.117
+    abdomen_radius: float = 0.1005
     abdomen_breadth: float = 0.325
-    chest_radius: float = 0.125
+    chest_radius: float = 0.1145
     chest_breadth: float = 0.289
     shoulder_radius: float = 0.060
-    upper_arm_radius: float = 0.045
-    forearm_radius: float = 0.040
+    upper_arm_radius: float = 0.051
+    forearm_radius: float = 0.045
     hand_radius: float = 0.028
-    thigh_radius: float = 0.080
-    shin_radius: float = 0.050
+    thigh_radius: float = 0.0655
+    shin_radius: float = 0.054
 
 
 # What each field is (for error messages and docs); lengths scale with stature,
@@ -127,8 +134,9 @@ def _female_50th() -> BodyDimensions:
         hand_length=0.180,  # ANSUR hand length
         foot_length=0.246,  # ANSUR
         pelvis_breadth=0.353,  # ANSUR hip breadth
-        chest_radius=0.1225,  # ANSUR chest depth / 2
-        head_radius=0.081,  # head breadth 0.147 / 0.154 of the male value
+        # the calibrated male cross-sections in ANSUR's female / male proportion
+        chest_radius=_MALE_50TH.chest_radius * 245.0 / 253.0,  # chest depth
+        head_radius=_MALE_50TH.head_radius * 147.0 / 154.0,  # head breadth
     )
 
 
