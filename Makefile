@@ -17,7 +17,7 @@ system:
 
 demo: system $(STAMP)
 	$(VENV)/bin/taskcentric toc optimize --task shaving --env bed --budget paper --out out/shaving
-	$(VENV)/bin/taskcentric toc evaluate --result out/shaving/result.json --trials 200 --json
+	$(VENV)/bin/taskcentric toc evaluate --result out/shaving/result.json --trials 200
 
 test: system $(STAMP)
 	$(PY) -m pytest -q

@@ -19,6 +19,7 @@ import numpy as np  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 from taskcentric.errors import InvalidInputError, TaskcentricError  # noqa: E402
 from taskcentric.evaluation.methods import METHODS  # noqa: E402
+from taskcentric.toc import ROBUST_SAMPLES  # noqa: E402
 
 ARMS = ("left", "right")
 
@@ -291,9 +292,9 @@ def cmd_toc_optimize(args: argparse.Namespace) -> int:
 
     if args.max_configs not in (1, 2):
         raise InvalidInputError("--max-configs", args.max_configs, "1 or 2")
-    if args.robust_samples == 1 or args.robust_samples < 0:
+    if args.robust_samples < 2:
         raise InvalidInputError("--robust-samples", args.robust_samples,
-                                "0 (plain TOC) or a number of draws >= 2")
+                                "a number of draws >= 2")
     out = _out_dir(args.out)
     bounds = {**_parse_bounds(args.bound, False), **_parse_bounds(args.bound_deg, True)}
     task = args.task_file or args.task
@@ -304,7 +305,8 @@ def cmd_toc_optimize(args: argparse.Namespace) -> int:
     result = optimize(task, env, person=person, budget=args.budget, seed=args.seed,
                       max_configs=args.max_configs, arm=args.arm, bounds=bounds,
                       progress=lambda n, label: bar.update(n, label), scene=scene,
-                      robust_samples=args.robust_samples)
+                      method=args.method, robust_samples=args.robust_samples,
+                      error_model=args.error_model)
     bar.close()
     write_result(out / "result.json", result)
     print(f"{result['task']} in {result['env']}: score {result['score']:.4f}, reachability "
@@ -354,7 +356,36 @@ def cmd_toc_evaluate(args: argparse.Namespace) -> int:
                   error_model=args.error_model)
     bar.close()
     _print(mc.summary(), args.json)
+    if not args.json:
+        print(success_sentence(mc, result, args.error_model))
     return 0
+
+
+def success_sentence(mc, result: dict, error_model: str) -> str:
+    """What a Monte Carlo success rate means, in one line."""
+    from taskcentric.toc.api import make_scene
+    from taskcentric.toc.montecarlo import ERROR_MODELS
+
+    scene = make_scene(result.get("env_source", result["env"]), result.get("person", "male_50th"))
+    model = ERROR_MODELS[error_model]
+    person = []
+    for name, p in scene.parameters.items():
+        if p.role != "uncontrollable":
+            continue
+        sig = model["person_sigma"].get(name, p.sigma)
+        what = name.split("/")[-1].replace("offset_", "")
+        person.append(f"{what} {np.degrees(sig):.1f} deg" if "yaw" in name
+                      else f"{what} {100 * sig:.1f} cm")
+    err = scene.room.robot.error
+    yaw = np.degrees(err.get("theta", 0.0))
+    base = (f"the base off by {100 * err.get('x', 0):.0f} cm / {yaw:.0f} deg (1 sigma) at each "
+            "configuration" if model["base_error"]
+            else "no base error (as the original's code)")
+    n = len(result["configs"])
+    return (f"{100 * mc.success_rate:.1f} % of {mc.trials} trials reach every goal of "
+            f"{result['task']} from the {n} chosen configuration{'s' if n > 1 else ''}, with the "
+            f"person off where they were estimated by {', '.join(person) or 'nothing'} (1 sigma) "
+            f"and {base}; on average {100 * mc.accuracy_mean:.1f} % of the goals are reached.")
 
 
 def cmd_toc_compare(args: argparse.Namespace) -> int:
@@ -369,7 +400,8 @@ def cmd_toc_compare(args: argparse.Namespace) -> int:
     rows = []
     for env in envs:
         result = optimize(args.task_file or args.task, env, person=args.person_file or args.person,
-                          budget=args.budget, seed=args.seed, max_configs=args.max_configs)
+                          budget=args.budget, seed=args.seed, max_configs=args.max_configs,
+                          method=args.method)
         d = _out_dir(str(out / env.replace("/", "_").removesuffix(".yaml")))
         write_result(d / "result.json", result)
         mc = evaluate(result, trials=args.trials, seed=args.seed)
@@ -494,6 +526,9 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--budget", choices=("quick", "paper"), default="paper")
         sp.add_argument("--max-configs", type=int, default=2, help="1 or 2")
         sp.add_argument("--seed", type=int, default=0)
+        sp.add_argument("--method", choices=("toc_robust", "toc"), default="toc_robust",
+                        help="toc_robust (default): chosen for success under the room's error "
+                             "model on the exact models; toc: the dissertation's objective alone")
 
     to = tsub2.add_parser("optimize", help="choose one or two configurations for a task")
     task_args(to)
@@ -502,9 +537,14 @@ def build_parser() -> argparse.ArgumentParser:
                     help="narrow a parameter's bounds [m, rad], e.g. base_y=-1.7,0")
     to.add_argument("--bound-deg", action="append", metavar="NAME=LO,HI",
                     help="the same in degrees, e.g. bed/head_rest=55,75")
-    to.add_argument("--robust-samples", type=int, default=0, metavar="K",
-                    help="toc_robust: score by the expected score over K draws of the error "
-                         "model (0, the default: the dissertation's TOC; the study uses 8)")
+    to.add_argument("--robust-samples", type=int, default=ROBUST_SAMPLES, metavar="K",
+                    help="toc_robust: draws of the error model that screen and refine the "
+                         f"candidates (default {ROBUST_SAMPLES}; the choice among the finalists "
+                         "is made on 128 held-out draws)")
+    to.add_argument("--error-model", choices=("dissertation", "original_code"),
+                    default="dissertation",
+                    help="toc_robust: the error model to hold under (default: as the "
+                         "dissertation states it)")
     to.add_argument("--no-figures", action="store_true", help="skip configs.png/score_map.png")
     to.add_argument("--quiet", action="store_true", help="no progress line")
     to.add_argument("--out", required=True, help="directory for result.json and figures")

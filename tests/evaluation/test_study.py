@@ -3,6 +3,7 @@
 import csv
 import time
 
+import numpy as np
 import pytest
 
 from taskcentric.errors import InvalidInputError
@@ -75,3 +76,15 @@ def test_bad_study_input_writes_nothing(tmp_path, capsys, args, pattern):
     assert code == 2 and re.search(pattern, err), err
     assert len(err.strip().splitlines()) == 1
     assert not out.exists()
+
+
+def test_wilson_interval():
+    from taskcentric.evaluation.study import wilson_interval
+
+    lo, hi = wilson_interval(0, 200)
+    assert lo == 0.0 and hi == pytest.approx(0.01884, abs=1e-4)
+    lo, hi = wilson_interval(100, 200)
+    assert (lo, hi) == (pytest.approx(0.4314, abs=1e-3), pytest.approx(0.5686, abs=1e-3))
+    lo, hi = wilson_interval(200, 200)
+    assert hi == 1.0 and lo == pytest.approx(0.9812, abs=1e-3)
+    assert all(np.isnan(wilson_interval(0, 0)))

@@ -85,7 +85,7 @@ def test_free_parameters_are_maximized_over():
     scorer = TocScorer(scene, task)
     assert len(scorer.free_grid) == 3
     result = optimize("wiping_mouth", "wheelchair", budget="quick", max_configs=1, seed=0,
-                      scene=scene)
+                      scene=scene, method="toc")
     config = config_from_json(result["configs"][0])
     got = scorer.score_config(config)
     assert got.reached.any()
@@ -119,8 +119,10 @@ def test_both_arms_mirror_each_other():
     its left), with the same score."""
     from taskcentric.toc.api import optimize
 
-    left = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="left", seed=0)
-    right = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="right", seed=0)
+    left = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="left", seed=0,
+                    method="toc")
+    right = optimize("wiping_mouth", "bed", budget="quick", max_configs=1, arm="right", seed=0,
+                     method="toc")
     assert left["reachability"] == right["reachability"] == 1.0
     assert right["score"] == pytest.approx(left["score"], abs=2e-3)
     def bed_on_robots_left(result):

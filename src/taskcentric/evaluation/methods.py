@@ -13,9 +13,10 @@ in how many configurations they may choose:
   configuration.
 * ``capability_map_collision``: the same, a goal's capability counting only if a
   collision-free IK solution reaches it.
-* ``toc_robust`` (beyond the dissertation): TOC's objective in expectation over
-  ``ROBUST_SAMPLES`` draws of the error model (:mod:`taskcentric.toc.robust`),
-  one or two configurations.
+* ``toc_robust`` (beyond the dissertation, the package's default): TOC's search,
+  its candidates screened, refined and selected for success under the error
+  model on the exact models (:mod:`taskcentric.toc.robust`), one or two
+  configurations.
 """
 
 from __future__ import annotations
@@ -25,7 +26,6 @@ from typing import Any
 from taskcentric.errors import InvalidInputError
 
 METHODS = ("toc", "ik", "capability_map", "capability_map_collision", "toc_robust")
-ROBUST_SAMPLES = 8  # the error-free case and 7 draws
 
 
 def select(
@@ -47,15 +47,14 @@ def select(
         raise InvalidInputError("method", method, choices=METHODS)
     if method in ("toc", "toc_robust"):
         out = optimize(task, env, person=person, budget=budget, seed=seed,
-                       max_configs=max_configs,
-                       robust_samples=ROBUST_SAMPLES if method == "toc_robust" else 0, **kw)
+                       max_configs=max_configs, method=method, **kw)
     elif method == "ik":
         out = optimize(task, env, person=person, budget=budget, seed=seed, max_configs=1,
-                       objective="reach", target=1.0, **kw)
+                       objective="reach", target=1.0, method="toc", **kw)
     else:
         if capability_map is None:
             raise InvalidInputError("capability_map", None, f"a capability map for {method}")
         out = optimize(task, env, person=person, budget=budget, seed=seed, max_configs=1,
-                       objective=method, capability_map=capability_map, **kw)
+                       objective=method, capability_map=capability_map, method="toc", **kw)
     out["method"] = method
     return out

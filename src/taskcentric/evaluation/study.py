@@ -339,7 +339,9 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
                          f"{100 * r['accuracy_mean']:.1f} % ({100 * r['accuracy_std']:.1f}) | "
                          f"{pval(r.get('p_value_vs_toc'))} | {r['seconds']:.1f} |")
         if env in figs:
-            lines += ["", f"![{env}]({figs[env]})"]
+            lines += ["", f"![{env}]({figs[env]})", "",
+                      f"Success per task and method in the {env}; the bars are 95 % Wilson "
+                      f"score intervals of each rate over its {trials} trials."]
         lines.append("")
     lines += _differences(rows, pooled)
     extras = extras or {}
@@ -400,14 +402,28 @@ def _differences(rows: list[dict[str, Any]], pooled: dict[str, dict[str, Any]]) 
               "wheelchair yaw. A 5 deg heading error moves a goal 0.8 m from the base by 7 cm, "
               "the column above measures how much of the gap that explains.",
               "- The models. Our person is a capsule model built from anthropometric tables, "
-              "not the original's meshes; goals sit 2-9 cm off its skin, the margins (3 cm "
-              "furniture, person cross-sections +30 %) act on different shapes, and the bed, "
-              "wall and wheelchair are boxes fitted to the original's dimensions.",
+              "not the original's meshes; its cross-sections are calibrated so that every "
+              "goal lies at the original's distance from the skin (within 0.2 cm, "
+              "docs/person_calibration.md), but the margins (3 cm furniture, person "
+              "cross-sections +30 %) act on different shapes, and the bed, wall and "
+              "wheelchair are boxes fitted to the original's dimensions.",
               "- The search. TOC's objective has many optima within 1e-4 of each other whose "
               "success under error differs widely; which one CMA-ES ends in depends on the "
               "seed, so a single run per task (the protocol) gives a noisy per-task figure.",
               ""]
     return lines
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a proportion (``(nan, nan)`` for no trials):
+    unlike mean +- sd of 0/1 outcomes it stays inside [0, 1] and is not empty at 0 or 1."""
+    if trials <= 0:
+        return float("nan"), float("nan")
+    p = successes / trials
+    d = 1 + z * z / trials
+    c = (p + z * z / (2 * trials)) / d
+    h = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / d
+    return float(max(0.0, c - h)), float(min(1.0, c + h))
 
 
 def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
@@ -425,18 +441,21 @@ def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
         fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(tasks)), 4.6))
         wdt = 0.8 / len(methods)
         for i, m in enumerate(methods):
-            vals, errs = [], []
+            vals, errs = [], [[], []]
             for t in tasks:
                 r = next((r for r in mine if r["task"] == t and r["method"] == m), None)
-                s = np.asarray(r["success"], float) if r else np.array([np.nan])
-                vals.append(100 * np.nanmean(s))
-                errs.append(100 * np.nanstd(s))
+                k, n = (int(np.sum(r["success"])), len(r["success"])) if r else (0, 0)
+                lo, hi = wilson_interval(k, n)
+                p = k / n if n else np.nan
+                vals.append(100 * p)
+                errs[0].append(100 * (p - lo) if n else 0.0)
+                errs[1].append(100 * (hi - p) if n else 0.0)
             ax.bar(np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * wdt, vals, wdt,
                    yerr=errs, capsize=2, label=m.replace("_", " "))
         ax.set_xticks(np.arange(len(tasks)), [t.replace("_", "\n") for t in tasks], fontsize=8)
         ax.set_ylabel("Monte Carlo success [%]")
         ax.set_ylim(0, 105)
-        ax.set_title(f"TOC vs baselines: {env}", pad=22)
+        ax.set_title(f"TOC vs baselines: {env} (bars: 95 % Wilson intervals)", pad=22)
         # above the axes: below them it would cover the wrapped task names
         ax.legend(fontsize=8, ncol=len(methods), loc="lower center", bbox_to_anchor=(0.5, 1.0),
                   frameon=False)

@@ -1,1 +1,6 @@
 """Task-centric optimization (TOC): scoring, CMA-ES search, offline sweep, online lookup."""
+
+# draws of the error model that screen and refine toc_robust's candidates (the
+# default method, taskcentric.toc.robust); here so the CLI reads it without
+# importing MuJoCo
+ROBUST_SAMPLES = 32

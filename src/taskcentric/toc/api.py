@@ -19,11 +19,12 @@ from taskcentric.models.scene import Scene
 from taskcentric.tasks import load_task
 from taskcentric.toc.montecarlo import ERROR_MODELS, MonteCarloResult, monte_carlo
 from taskcentric.toc.result import config_from_json, config_to_json
-from taskcentric.toc.robust import VALIDATION_SAMPLES, RobustTocScorer, select_by_validation
+from taskcentric.toc.robust import SEARCH_SAMPLES, RobustToc
 from taskcentric.toc.scoring import TocScorer
 from taskcentric.toc.search import SearchSettings, TocSearch
 
 BUDGETS = ("quick", "paper")
+METHODS = ("toc_robust", "toc")  # the default first
 
 
 def make_scene(env: str, person: str = "male_50th", *, variant: str = "optimization") -> Scene:
@@ -46,12 +47,17 @@ def optimize(
     objective: str = "toc",
     capability_map=None,
     target: float | None = None,
-    robust_samples: int = 0,
+    method: str = "toc_robust",
+    robust_samples: int = SEARCH_SAMPLES,
+    exact_scene: Scene | None = None,
+    error_model: str = "dissertation",
 ) -> dict[str, Any]:
     """Choose configurations for ``task`` in room ``env``; returns the result dict.
 
-    ``robust_samples`` > 0 scores sets by their expected score over that many draws
-    of the error model (:mod:`taskcentric.toc.robust`, the ``toc_robust`` method).
+    ``method`` ``toc_robust`` (the default, :mod:`taskcentric.toc.robust`) chooses
+    among TOC's candidates and refines them for success under ``error_model`` on
+    the exact models (``exact_scene``, built when not given), with
+    ``robust_samples`` draws; ``toc`` is the dissertation's objective alone.
 
     ``objective``/``capability_map``/``target`` select a baseline's objective (see
     :class:`~taskcentric.toc.scoring.TocScorer`) and an early-stop score.
@@ -62,6 +68,11 @@ def optimize(
     """
     if budget not in BUDGETS:
         raise InvalidInputError("--budget", budget, choices=BUDGETS)
+    if method not in METHODS:
+        raise InvalidInputError("--method", method, choices=METHODS)
+    if error_model not in ERROR_MODELS:
+        raise InvalidInputError("--error-model", error_model, choices=ERROR_MODELS)
+    robust = method == "toc_robust" and objective == "toc"
     t0 = time.perf_counter()
     spec = load_task(task)
     scene = scene or make_scene(env, person)
@@ -81,18 +92,17 @@ def optimize(
                 raise InvalidInputError("bound on", k, choices=controllable)
     kw = dict(uncontrollable=uncontrollable, arm=arm, objective=objective,
               capability_map=capability_map)
-    if robust_samples:
-        scorer: TocScorer = RobustTocScorer(scene, spec, samples=robust_samples, seed=seed,
-                                            max_configs=max_configs, **kw)
-    else:
-        scorer = TocScorer(scene, spec, **kw)
+    scorer = TocScorer(scene, spec, **kw)
     settings = dataclasses.replace(SearchSettings.for_budget(budget), target=target)
     search = TocSearch(scorer, bounds=all_bounds, settings=settings, seed=seed, progress=progress)
     res = search.search(max_configs)
     validation = None
-    if robust_samples:
-        res, validation = _validate_robust(search, res, scene, spec, all_bounds, settings, seed,
-                                           max_configs, progress, kw)
+    if robust:
+        exact = exact_scene or make_scene(env, person, variant="exact")
+        rob = RobustToc(search, exact, spec, samples=robust_samples, max_configs=max_configs,
+                        error_model=error_model, nominal=uncontrollable, arm=scorer.arm,
+                        progress=progress)
+        res, validation = rob.run(res)
     return {
         "task": spec.name,
         "env": scene.room.name,
@@ -106,7 +116,9 @@ def optimize(
         "version": __version__,
         "budget": budget,
         "objective": objective,
-        "robust_samples": robust_samples,
+        "method": method if objective == "toc" else objective,
+        "robust_samples": robust_samples if robust else 0,
+        "error_model": error_model if robust else None,
         "validation": validation,
         "n_configs": len(res.configs),
         "reason": res.reason,
@@ -128,29 +140,6 @@ def optimize(
             for pc in res.score.per_config
         ],
     }
-
-
-def _validate_robust(search, res, scene, spec, bounds, settings, seed, max_configs, progress,
-                     kw) -> tuple[Any, dict[str, Any]]:
-    """toc_robust's last step: a plain TOC search with the same seed, then the set of
-    every run of both searches with the best expected score on held-out draws."""
-    plain_search = TocSearch(TocScorer(scene, spec, **kw), bounds=bounds, settings=settings,
-                             seed=seed, progress=progress)
-    plain = plain_search.search(max_configs)
-    runs = ([dataclasses.replace(r, label=f"robust/{r.label}") for r in res.runs]
-            + [dataclasses.replace(r, label=f"toc/{r.label}") for r in plain.runs])
-    candidates = [(r.label, search.decode(r.x)) for r in runs]
-    idx, sc, scores = select_by_validation(scene, spec, candidates, seed=seed,
-                                           max_configs=max_configs, **kw)
-    label, configs = candidates[idx]
-    chosen = [configs[i] for i in sc.used]
-    reason = (f"{len(chosen)} configuration(s) of run {label}: the best expected score "
-              f"({sc.score:.4f}, expected reach {sc.reachability:.3f}) on "
-              f"{VALIDATION_SAMPLES} held-out draws of the error model among "
-              f"{len(candidates)} runs of the robust and the plain search")
-    res = dataclasses.replace(res, configs=chosen, score=sc, runs=runs, reason=reason,
-                              evaluations=res.evaluations + plain.evaluations)
-    return res, {"samples": VALIDATION_SAMPLES, "chosen": label, "scores": scores}
 
 
 def evaluate(

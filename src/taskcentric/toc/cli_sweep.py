@@ -48,6 +48,9 @@ def add_build_parser(subparsers: Any) -> argparse.ArgumentParser:
     b.add_argument("--budget", choices=("quick", "paper"), default="paper")
     b.add_argument("--max-configs", type=int, choices=(1, 2), default=2)
     b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--method", choices=("toc_robust", "toc"), default="toc_robust",
+                   help="toc_robust (default): each sample's configurations chosen for success "
+                        "under the room's error model; toc: the dissertation's objective")
     where = b.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
     where.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ([cluster] extra)")
@@ -93,7 +96,8 @@ def cmd_build(args: argparse.Namespace) -> int:
     scene = Scene(args.env, person)
     samples = sample_uncontrollable(scene, args.samples, args.seed)
     with ResultStore(
-        args.store, task=task, env=args.env, person=person, budget=args.budget, seed=args.seed
+        args.store, task=task, env=args.env, person=person, budget=args.budget, seed=args.seed,
+        method=args.method,
     ) as store:
         try:
             report = run_sweep(
@@ -105,6 +109,7 @@ def cmd_build(args: argparse.Namespace) -> int:
                 budget=args.budget,
                 seed=args.seed,
                 max_configs=args.max_configs,
+                method=args.method,
                 workers=args.workers,
                 scheduler=args.scheduler,
                 progress=True,

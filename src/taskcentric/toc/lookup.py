@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from sklearn.base import BaseEstimator
 from sklearn.exceptions import NotFittedError
-from sklearn.neighbors import NearestNeighbors
+from sklearn.neighbors import KDTree
 
 from taskcentric import __version__
 from taskcentric.errors import InvalidInputError, ModelFileError
@@ -51,7 +51,7 @@ class ConfigLookup(BaseEstimator):
     Fitted attributes: ``feature_names_`` (the uncontrollable parameter names,
     the columns of ``X``), ``X_`` ``(n_samples, n_features)`` [m, rad],
     ``results_`` (one result dict per row), ``meta_`` (what the sweep was for),
-    ``nn_`` (the :class:`~sklearn.neighbors.NearestNeighbors` index).
+    ``nn_`` (the :class:`~sklearn.neighbors.KDTree` index).
     """
 
     def __init__(self, n_neighbors: int = 1) -> None:
@@ -95,8 +95,10 @@ class ConfigLookup(BaseEstimator):
         self.X_ = X_arr
         self.results_ = results
         self.meta_ = dict(meta or {})
-        # kd-tree, not brute force: brute force pays a thread pool per query (~30 ms)
-        self.nn_ = NearestNeighbors(n_neighbors=int(k), algorithm="kd_tree").fit(X_arr)
+        # scikit-learn's KDTree queried directly: NearestNeighbors.kneighbors validates
+        # its input on every call (measured: median 0.29 ms a query against 0.06 ms),
+        # and brute force pays a thread pool per query (~30 ms)
+        self.nn_ = KDTree(X_arr)
         return self
 
     @classmethod
@@ -151,7 +153,7 @@ class ConfigLookup(BaseEstimator):
     def kneighbors(self, X: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.intp]]:
         """Distances ``(n_queries, n_neighbors)`` [m/rad] and sample indices of the nearest."""
         self._check_fitted()
-        return self.nn_.kneighbors(self._as_queries(X), return_distance=True)
+        return self.nn_.query(self._as_queries(X), k=int(self.n_neighbors))
 
     def predict_index(self, X: ArrayLike) -> NDArray[np.intp]:
         """Index into ``results_`` of the chosen sample per query row, ``(n_queries,)``."""

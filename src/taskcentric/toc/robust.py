@@ -1,145 +1,451 @@
-"""The robust TOC objective: TOC's score in expectation over the error model.
+"""``toc_robust``, the default method: configurations chosen for success under error.
 
 TOC (dissertation 2.3) scores a configuration set for the person where they are
-estimated to be and relies on the safety margin and on TC-manipulability to make
-the choice robust to estimation error; the dissertation names an explicit
-robustness term as future work (2.5.2, 5.2.1). ``toc_robust`` scores a set by its
-*expected* TOC score under the same error model the Monte Carlo evaluation
-draws from (the room's person ``sigma``s and the robot's base ``error``), by a
-sample average over ``K`` fixed draws (common random numbers for the whole
-search, so CMA-ES sees one deterministic objective)::
+estimated to be and relies on safety margins and TC-manipulability to make the
+choice hold when the person and the robot are elsewhere; the dissertation names
+an explicit robustness term as future work (2.5.2, 5.2.1). Measured here, TOC's
+objective has many optima within 1e-4 of each other whose Monte Carlo success
+ranges from 0 to 95 % (issue 8), so the score alone cannot pick a robust one.
 
-    S_robust(R) = max_{subset} 1/K sum_d max(S(R_subset + e_d, h + u_d), 0)
+``toc_robust`` keeps TOC's search and adds what the Monte Carlo evaluation asks:
 
-with draw 0 the error-free case, ``u_d`` a person offset and ``e_d`` one base
-error per configuration of the set; a draw where nothing is reached counts 0
-(when no draw reaches anything, the mean of TOC's negative heuristics guides the
-search instead). The best subset is chosen on the average,
-so a second configuration is kept only when it helps in expectation. The draws
-come from the search seed, never from the evaluation's trial seed.
+1. **Candidates.** TOC's CMA-ES search on the optimization (inflated) models, as
+   the dissertation's, keeping each generation's best member of every run (the
+   search's archive); a diverse dozen of them, best score first, are the
+   candidates (:func:`diverse_candidates`), and every pair also as its two singles.
+2. **Screening on the exact models.** Each candidate is scored by its expected
+   *success* -- every goal reached -- over ``K`` (``--robust-samples``) fixed draws
+   of the room's error model (person offsets, one base error per configuration;
+   common random numbers for every candidate), on the exact (test) geometry,
+   every draw of every candidate in one batched reach evaluation
+   (:class:`SuccessEstimator`). A stage of the evaluation is one configuration and
+   one value of the free parameters and evaluates only the goals no earlier stage
+   reached.
+3. **Refinement, one configuration at a time.** Short CMA-ES runs move one
+   configuration with the others fixed (what they reach in each draw computed
+   once), maximizing the estimate (success, plus smaller terms for the fraction
+   of goals reached and for JLWKI, which break its plateaus): the best single;
+   then, for two configurations, every other screened single tried as its
+   partner where the single fails, the best refined beside it and the single
+   again beside that; and the best screened pair, each of its two in turn.
+   Steps 2 and 3 run as two chains (:data:`CHAINS`): one on draws of the true error
+   model, one on draws with its sigmas x 1.5, which show the failures of a set
+   that succeeds 90-95 % of the time within a few dozen draws (32 true draws of
+   such a set all succeed one time in ten, leaving nothing to improve).
+4. **Selection on held-out draws.** Both chains' best screened and refined sets
+   (pairs also as their singles) are scored on ``VALIDATION_SAMPLES`` fresh draws
+   of another stream and the best is kept; a second configuration is kept only
+   when it adds at least ``PAIR_MARGIN`` success. The draws of steps 2-4 come
+   from the search seed, never from the evaluation's trial seed.
 
-A handful of draws can be overfitted: CMA-ES finds sets that pass exactly those
-draws (measured with a first version, before the held-out step and two fixes to
-the draws: feeding in the bed, one goal, 8 draws: expected score 0.989, Monte
-Carlo success 63.5 % against plain TOC's 90 %). So the method ends with
-model selection on held-out draws: :func:`select_by_validation` scores every
-candidate set (each CMA-ES run's set of the robust search and of a plain TOC
-search with the same seed) on ``VALIDATION_SAMPLES`` fresh draws of another
-stream and keeps the best.
-
-The scene is TOC's optimization scene, its margins included, although the base
-margin stands in for the base error drawn here: measured on feeding in the bed
-(quick budget, 200 trials), without the base margin 91.5 % success, with it 90 %.
+The first version of ``toc_robust`` (issue 4) ranked by the expected TOC score on
+the inflated models over 8 draws and refined nothing: 497 s per task, and worse
+than TOC on two tasks. Moving the robust part onto the exact models, the
+redundancy of a partner configuration and the staged evaluation are what this
+version changed; the figures are in the README.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+import dataclasses
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
 
+import cma
 import numpy as np
+from numpy.typing import NDArray
 
 from taskcentric.errors import InvalidInputError
-from taskcentric.toc.scoring import SetScore, TocScorer, combine, subset_terms
+from taskcentric.models.scene import Scene
+from taskcentric.tasks.spec import TaskSpec
+from taskcentric.toc import ROBUST_SAMPLES
+from taskcentric.toc.montecarlo import ERROR_MODELS
+from taskcentric.toc.scoring import FAR_M, SetScore, TocScorer
+from taskcentric.toc.search import SearchResult, TocSearch
 
-BASE_KEYS = {"base_x": "x", "base_y": "y", "base_theta": "theta"}
-VALIDATION_SAMPLES = 64  # held-out draws that choose among the candidate sets
+FloatArray = NDArray[np.float64]
+
+SEARCH_SAMPLES = ROBUST_SAMPLES  # draws that screen and refine (``--robust-samples``)
+VALIDATION_SAMPLES = 128  # held-out draws that choose the final set
+N_CANDIDATES = 12  # diverse archive members screened
+N_FINALISTS = 4  # best screened candidates that go on to the held-out draws unrefined
+ACCURACY_WEIGHT = 0.25  # objective: success + 0.25 accuracy + 0.02 JLWKI
+MANIP_WEIGHT = 0.02
+PAIR_MARGIN = 0.02  # success a second configuration must add to be kept
 SEARCH_STREAM, VALIDATION_STREAM = 0x70B57, 0x7A11D
+BASE_KEYS = ("base_x", "base_y", "base_theta")
 
 
-class RobustTocScorer(TocScorer):
-    """A :class:`TocScorer` whose set scores average over ``samples`` error draws.
+@dataclass(frozen=True)
+class ErrorDraws:
+    """``K`` draws of an error model: person offsets and one base error per slot.
 
-    Args:
-        samples: draws of the error model, the error-free one included (>= 2).
-        seed: seed of the draws; ``stream`` tells the search's draws from held-out ones.
-        max_configs: the largest set that will be scored (one base error per slot).
-        Others as :class:`TocScorer`.
+    ``person`` ``(K, P)`` offsets of ``person_names``; ``base`` ``(K, slots, 3)``
+    errors of (x, y, theta). Draw 0 is not special: every draw is random.
     """
 
-    def __init__(self, scene, task, *, samples: int = 8, seed: int = 0, max_configs: int = 2,
-                 stream: int = SEARCH_STREAM, **kw) -> None:
-        super().__init__(scene, task, **kw)
-        if not isinstance(samples, int) or samples < 2:
-            raise InvalidInputError("robust samples", samples,
-                                    "an integer >= 2 (the error-free case and one draw or more)")
-        rng = np.random.default_rng([int(seed), int(stream)])
-        unc = {n: p for n, p in scene.parameters.items()
-               if p.role == "uncontrollable" and p.sigma > 0}
+    person_names: tuple[str, ...]
+    person: FloatArray
+    base: FloatArray
+
+    @property
+    def k(self) -> int:
+        return int(self.person.shape[0])
+
+    @classmethod
+    def sample(cls, scene: Scene, k: int, *, seed: int, stream: int, slots: int = 2,
+               error_model: str = "dissertation", scale: float = 1.0) -> ErrorDraws:
+        if error_model not in ERROR_MODELS:
+            raise InvalidInputError("error model", error_model, choices=ERROR_MODELS)
+        model = ERROR_MODELS[error_model]
+        rng = np.random.default_rng([abs(int(seed)), int(stream), int(seed < 0)])
+        unc = [p for p in scene.parameters.values() if p.role == "uncontrollable"]
+        sig = np.array([model["person_sigma"].get(p.name, p.sigma) for p in unc], dtype=float)
         err = scene.room.robot.error
-        self.samples = samples
-        self.person_draws: list[dict[str, float]] = [{}]
-        self.base_draws: list[list[dict[str, float]]] = [[{} for _ in range(max_configs)]]
-        for _ in range(samples - 1):
-            self.person_draws.append({n: float(rng.normal(0.0, p.sigma)) for n, p in unc.items()})
-            self.base_draws.append([
-                {k: float(rng.normal(0.0, err.get(e, 0.0))) for k, e in BASE_KEYS.items()}
-                for _ in range(max_configs)
-            ])
+        sig_b = np.array([err.get("x", 0.0), err.get("y", 0.0), err.get("theta", 0.0)])
+        if not model["base_error"]:
+            sig_b = np.zeros(3)
+        person = rng.normal(size=(k, len(unc))) * sig * scale
+        base = rng.normal(size=(k, slots, 3)) * sig_b * scale
+        return cls(tuple(p.name for p in unc), person, base)
 
-    def _perturbed(self, config: Mapping[str, float], d: int, slot: int) -> dict[str, float]:
-        c = dict(config)
-        where = {**self._nominal, **self.uncontrollable}
-        for name, du in self.person_draws[d].items():
-            c[name] = where[name] + du
-        for k, de in self.base_draws[d][slot].items():
-            c[k] += de
-        return c
 
-    def check_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> None:
-        """As TocScorer's, and no set larger than the draws have base errors for."""
-        super().check_sets(sets)
-        for c in sets:
-            if len(c) > len(self.base_draws[0]):
-                raise InvalidInputError("configs", len(c),
-                                        f"at most {len(self.base_draws[0])} configurations")
+@dataclass(frozen=True)
+class RobustScore:
+    """A set's estimate over draws: ``success`` (fraction of draws reaching every
+    goal), ``accuracy`` (mean fraction of goals reached), ``manip`` (mean weighted
+    JLWKI of the reached goals), ``value`` (the objective) and ``per_draw`` success."""
 
-    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]]) -> list[SetScore]:
-        self.check_sets(sets)
-        flat = [self._perturbed(c, d, j) for cs in sets for d in range(self.samples)
-                for j, c in enumerate(cs)]
-        scores = self.score_configs(flat)
-        out, i = [], 0
-        for cs in sets:
-            n = len(cs)
-            draws = []
-            for _ in range(self.samples):
-                draws.append(combine(scores[i:i + n], self.weights, self.beta))
-                i += n
-            mean = {sub: _expected([dr.subset_scores[sub] for dr in draws])
-                    for sub in draws[0].subset_scores}
-            best = max(mean, key=lambda s: (mean[s], -len(s)))
-            pr, pm = np.mean([subset_terms(dr.per_config, best, self.weights) for dr in draws],
-                             axis=0)
-            out.append(SetScore(mean[best], float(pr), float(pm), best, mean,
-                                draws[0].per_config))
+    success: float
+    accuracy: float
+    manip: float
+    value: float
+    per_draw: NDArray[np.bool_]
+
+
+class SuccessEstimator:
+    """Expected success of configuration sets on a scene under fixed error draws.
+
+    Args:
+        scene: the scene to test on (the exact variant for the method).
+        task: the task.
+        draws: the error draws (common to every set scored).
+        arm: which arm (default: the task's).
+        nominal: where the person is estimated to be (default: nominal values).
+    """
+
+    def __init__(self, scene: Scene, task: TaskSpec, draws: ErrorDraws, *,
+                 arm: str | None = None, nominal: Mapping[str, float] | None = None) -> None:
+        self.scorer = TocScorer(scene, task, arm=arm)
+        self.draws = draws
+        self.weights = np.asarray(task.weights, dtype=float)
+        base = {n: p.default for n, p in scene.parameters.items() if p.role == "uncontrollable"}
+        base.update(nominal or {})
+        self.person = np.array([base[n] for n in draws.person_names]) + draws.person
+        self.n_evaluations = 0
+
+    def score_sets(self, sets: Sequence[Sequence[Mapping[str, float]]],
+                   prior: tuple[NDArray[np.bool_], FloatArray] | None = None,
+                   first_slot: int = 0) -> list[RobustScore]:
+        """The estimate of each set; ``prior`` (reached and JLWKI per draw and goal, as
+        :meth:`reach` returns) is what configurations outside the sets already reach,
+        and the sets' configurations take the base errors from ``first_slot`` on."""
+        reached, manip = self.reach(sets, prior, first_slot)
+        out = []
+        for i in range(len(sets)):
+            ok = reached[i].all(axis=1)
+            succ, acc = float(ok.mean()), float(reached[i].mean())
+            pm = float(np.mean((manip[i] * reached[i]) @ self.weights))
+            out.append(RobustScore(succ, acc, pm,
+                                   succ + ACCURACY_WEIGHT * acc + MANIP_WEIGHT * pm, ok))
         return out
 
+    def reach(self, sets: Sequence[Sequence[Mapping[str, float]]],
+              prior: tuple[NDArray[np.bool_], FloatArray] | None = None,
+              first_slot: int = 0) -> tuple[NDArray[np.bool_], FloatArray]:
+        """Reached ``(sets, K, goals)`` and the JLWKI of the stage that reached each.
 
-def _expected(scores: Sequence[float]) -> float:
-    """The mean over draws, a draw where nothing is reached counting 0; when nothing
-    is reached in any draw, the mean of the (negative) heuristics that guide the
-    search toward the goals."""
-    s = np.asarray(scores, dtype=float)
-    return float(np.maximum(s, 0.0).mean()) if (s > 0).any() else float(s.mean())
+        Every draw of every set, in stages: a stage is one configuration slot and one
+        value of the free parameters (e.g. the person's head angle), and evaluates only
+        the goals no earlier stage (nor ``prior``) reached, all draws of all sets in one
+        batch."""
+        d, sc = self.draws, self.scorer
+        for cs in sets:
+            if not 1 <= len(cs) <= d.base.shape[1] - first_slot:
+                raise InvalidInputError("configs", len(cs),
+                                        f"1 to {d.base.shape[1] - first_slot} configurations")
+        n_goals = self.weights.shape[0]
+        reached = np.zeros((len(sets), d.k, n_goals), dtype=bool)
+        manip = np.zeros((len(sets), d.k, n_goals))
+        if prior is not None:
+            reached |= prior[0]
+            manip += prior[1]
+        person = [dict(zip(d.person_names, row.tolist())) for row in self.person]
+        scene = sc.scene
+        for slot in range(max((len(cs) for cs in sets), default=0)):
+            for free in sc.free_grid:
+                cases, owners = [], []
+                for i, cs in enumerate(sets):
+                    if slot >= len(cs):
+                        continue
+                    c = cs[slot]
+                    for t in range(d.k):
+                        todo = ~reached[i, t]
+                        if not todo.any():
+                            continue
+                        values = {**sc._nominal, **c, **person[t],
+                                  **dict(zip(sc.free_names, free))}
+                        for j, key in enumerate(BASE_KEYS):
+                            values[key] = float(c[key] + d.base[t, first_slot + slot, j])
+                        self.n_evaluations += 1
+                        scene.configure(values, arm=sc.arm)
+                        goals = scene.goals_world(sc.task)
+                        xy = np.array([values["base_x"], values["base_y"]])
+                        if (np.linalg.norm(goals[:, :2, 3] - xy, axis=1).min() > FAR_M
+                                or scene.robot_in_collision()):
+                            continue
+                        idx = np.flatnonzero(todo)
+                        cases.append(sc.evaluator.case(goals[idx]))
+                        owners.append((i, t, idx))
+                for (i, t, idx), res in zip(owners, sc.evaluator.evaluate_many(cases)):
+                    reached[i, t, idx] |= res.reached
+                    manip[i, t, idx] = np.maximum(manip[i, t, idx], res.jlwki)
+        return reached, manip
 
 
-def select_by_validation(
-    scene,
-    task,
-    candidates: Sequence[tuple[str, Sequence[Mapping[str, float]]]],
-    *,
-    seed: int,
-    max_configs: int = 2,
-    samples: int = VALIDATION_SAMPLES,
-    **kw,
-) -> tuple[int, SetScore, dict[str, float]]:
-    """The candidate set with the best expected score on ``samples`` held-out draws
-    (plus the error-free case): (its index, its score, every candidate's score).
-    Ties go to the earlier candidate."""
-    if not candidates:
-        raise InvalidInputError("candidates", candidates, "at least one candidate set")
-    val = RobustTocScorer(scene, task, samples=samples + 1, seed=seed, max_configs=max_configs,
-                          stream=VALIDATION_STREAM, **kw)
-    scores = val.score_sets([c for _, c in candidates])
-    best = max(range(len(scores)), key=lambda i: (scores[i].score, -i))
-    return best, scores[best], {label: s.score for (label, _), s in zip(candidates, scores)}
+def diverse_candidates(search: TocSearch, result: SearchResult, n: int
+                       ) -> list[tuple[str, list[dict[str, float]]]]:
+    """Up to ``n`` candidate sets: the search's chosen set and each run's best first,
+    then archive members by score, each at least 5 % of the bounds' span (in every
+    variable's own scale) from those already taken."""
+    span = np.where(search.upper > search.lower, search.upper - search.lower, 1.0)
+    out: list[tuple[str, list[dict[str, float]]]] = [("toc", list(result.configs))]
+    seen: list[FloatArray] = []
+
+    def norm(configs: Sequence[Mapping[str, float]]) -> FloatArray:
+        return np.concatenate([[c[k] for k in search.names] for c in configs]) / np.tile(
+            span, len(configs))
+
+    def far(v: FloatArray) -> bool:
+        return all(len(s) != len(v) or np.max(np.abs(s - v)) > 0.05 for s in seen)
+
+    seen.append(norm(result.configs))
+    for r in result.runs:
+        cs = search.decode(r.x)
+        v = norm(cs)
+        if far(v):
+            seen.append(v)
+            out.append((r.label, cs))
+    best_reach = max((a[1] for a in search.archive), default=0.0)
+    ranked = sorted(search.archive, key=lambda a: (a[1] >= best_reach - 1e-9, a[0]), reverse=True)
+    for score, _, x in ranked:
+        if len(out) >= n:
+            break
+        cs = search.decode(x)
+        v = norm(cs)
+        if far(v):
+            seen.append(v)
+            out.append((f"archive/{score:.4f}", cs))
+    return out[:n]
+
+
+@dataclass(frozen=True)
+class Chain:
+    """One screening-and-refining chain: its draws' ``scale`` (times the error model's
+    sigmas) and its CMA-ES settings; ``sigma0`` is in TOC's per-variable standard
+    deviations."""
+
+    scale: float = 1.0
+    sigma0: float = 0.25
+    popsize: int = 10
+    maxiter: int = 12
+    patience: int = 4  # generations without a better set before a run stops
+
+
+# Two chains, measured on the study's 17 pairs (paper budget, seed 0, 200 trials):
+# true sigmas and steps of 0.25 std alone: pooled 95.9 %, worst pair 86.0 % (bed
+# wiping the mouth 88 %); sigmas x 1.5 and steps of 0.1 std alone: 96.4 %, worst
+# 69.5 % (cleaning legs, which the inflated draws rank wrongly); both, choosing on
+# the held-out draws of the true model: the README's figures.
+CHAINS = (Chain(1.0, 0.25), Chain(1.5, 0.1))
+
+
+class RobustToc:
+    """The ``toc_robust`` pipeline around a plain TOC search (see the module doc).
+
+    Args:
+        search: the plain TOC search (optimization scene, its bounds and seed).
+        exact: the exact scene the estimates are made on.
+        task: the task.
+        samples: draws of each chain that screen and refine.
+        max_configs: the largest set (1 or 2).
+        error_model: the error model to hold under (``ERROR_MODELS``).
+        nominal: where the person is estimated to be.
+        chains: the screening-and-refining chains.
+    """
+
+    def __init__(self, search: TocSearch, exact: Scene, task: TaskSpec, *,
+                 samples: int = SEARCH_SAMPLES, max_configs: int = 2,
+                 error_model: str = "dissertation", nominal: Mapping[str, float] | None = None,
+                 arm: str | None = None, chains: Sequence[Chain] = CHAINS,
+                 progress: Callable[[int, str], None] | None = None) -> None:
+        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+            raise InvalidInputError("--robust-samples", samples, "a whole number >= 2")
+        if not chains:
+            raise InvalidInputError("chains", chains, "at least one chain")
+        self.search, self.exact, self.task = search, exact, task
+        self.max_configs = max_configs
+        self.progress = progress
+        seed = search.seed
+        mk = dict(slots=max_configs, error_model=error_model)
+        self.chains = [
+            (ch, SuccessEstimator(
+                exact, task, ErrorDraws.sample(exact, samples, seed=seed,
+                                               stream=SEARCH_STREAM + i, scale=ch.scale, **mk),
+                arm=arm, nominal=nominal))
+            for i, ch in enumerate(chains)]
+        self.valid = SuccessEstimator(
+            exact, task, ErrorDraws.sample(exact, VALIDATION_SAMPLES, seed=seed,
+                                           stream=VALIDATION_STREAM, **mk),
+            arm=arm, nominal=nominal)
+
+    def refine(self, chain: Chain, train: SuccessEstimator,
+               configs: Sequence[Mapping[str, float]], slot: int, label: str
+               ) -> list[dict[str, float]]:
+        """A short CMA-ES run moving configuration ``slot`` of ``configs`` (the others
+        fixed: what they reach in each draw is computed once) to maximize ``train``'s
+        estimate of the whole set."""
+        s = self.search
+        others = [c for j, c in enumerate(configs) if j != slot]
+        prior = _prior(train, others)
+        lo, hi = s.lower, s.upper
+        fixed = hi - lo <= 0
+        x0 = np.clip([configs[slot][k] for k in s.names], lo, hi)
+        opts = {"popsize": chain.popsize, "maxiter": chain.maxiter,
+                "CMA_stds": s._stds(1).tolist(),
+                "bounds": [np.where(fixed, lo - 1e-9, lo).tolist(),
+                           np.where(fixed, hi + 1e-9, hi).tolist()],
+                "seed": (s.seed * 7919 + sum(map(ord, label))) % (2**31 - 1) + 1,
+                "verbose": -9, "verb_log": 0, "verb_disp": 0, "tolfun": 1e-4,
+                "tolflatfitness": 3}
+        es = cma.CMAEvolutionStrategy(x0.tolist(), chain.sigma0, opts)
+        n = len(configs)
+        best = (_values(train, [configs[slot]], prior, n)[0], dict(configs[slot]))
+        stale = 0
+        while not es.stop() and stale < chain.patience:
+            stale += 1
+            X = es.ask()
+            cands = [s.decode(np.clip(x, lo, hi))[0] for x in X]
+            values = _values(train, cands, prior, n)
+            for c, v in zip(cands, values):
+                if v > best[0] + 1e-9:
+                    best, stale = (v, c), 0
+            es.tell(X, [-v for v in values])
+            if self.progress:
+                self.progress(s.evaluations + train.n_evaluations, f"refine/{label}")
+            if best[0] >= 1.0 + ACCURACY_WEIGHT:  # every draw succeeds
+                break
+        out = [dict(c) for c in configs]
+        out[slot] = dict(best[1])
+        return out
+
+    def _chain(self, chain: Chain, train: SuccessEstimator,
+               cands: list[tuple[str, list[dict[str, float]]]], tag: str
+               ) -> list[tuple[str, list[dict[str, float]]]]:
+        """One chain's finalists: its best screened candidates and its refined sets."""
+        screened = train.score_sets([cs for _, cs in cands])
+        order = sorted(range(len(cands)), key=lambda i: (-screened[i].value, len(cands[i][1])))
+        finals = [cands[i] for i in order[:N_FINALISTS]]
+        singles = [i for i in order if len(cands[i][1]) == 1]
+        pairs = [i for i in order if len(cands[i][1]) == 2]
+
+        def refine(cs, slot, label):
+            return self.refine(chain, train, cs, slot, f"{tag}/{label}")
+
+        if singles:
+            label, cs = cands[singles[0]]
+            single = refine(cs, 0, "single")
+            finals.append((f"{tag}/refined/{label}", single))
+            partners = [cands[j][1][0] for j in singles[1:]]
+            if partners and self.max_configs >= 2:
+                # a second configuration where the best single fails: every other
+                # screened single tried as its partner (only the goals and draws the
+                # single misses are evaluated), the best refined, then the single
+                # refined again beside it
+                values = _values(train, partners, _prior(train, single), 2)
+                pair = [single[0], partners[int(np.argmax(values))]]
+                pair = refine(refine(pair, 1, "partner"), 0, "partner_back")
+                finals.append((f"{tag}/refined_pair/{label}", pair))
+        if pairs and (not singles or screened[pairs[0]].value > screened[singles[0]].value):
+            label, cs = cands[pairs[0]]
+            finals.append((f"{tag}/refined/{label}",
+                           refine(refine(cs, 0, "pair_a"), 1, "pair_b")))
+        for label, cs in list(finals):  # a refined pair's singles, too
+            if len(cs) == 2 and "refined" in label:
+                finals += [(f"{label}[{j}]", [cs[j]]) for j in range(2)]
+        return finals
+
+    def run(self, result: SearchResult) -> tuple[SearchResult, dict[str, Any]]:
+        """From TOC's search result to the robust choice, with what decided it."""
+        t0 = time.perf_counter()
+        cands = diverse_candidates(self.search, result, N_CANDIDATES)
+        # every pair is also tried as its two singles (a second configuration must earn
+        # its place on held-out draws)
+        for label, cs in list(cands):
+            if len(cs) == 2:
+                cands += [(f"{label}[{j}]", [cs[j]]) for j in range(2)]
+        finals: list[tuple[str, list[dict[str, float]]]] = []
+        for i, (chain, train) in enumerate(self.chains):
+            finals += self._chain(chain, train, cands, f"chain{i}")
+        t_refine = time.perf_counter()
+        val = self.valid.score_sets([cs for _, cs in finals])
+        key = [v.value - PAIR_MARGIN * (len(cs) - 1) for v, (_, cs) in zip(val, finals)]
+        best = max(range(len(finals)), key=lambda i: (key[i], -len(finals[i][1]), -i))
+        label, configs = finals[best]
+        v = val[best]
+        nominal = self.search.scorer.score_sets([configs])[0]
+        reason = (f"{len(configs)} configuration(s) of candidate {label}: success in "
+                  f"{100 * v.success:.1f} % of {self.valid.draws.k} held-out draws of the error "
+                  f"model on the exact models (goals reached {100 * v.accuracy:.1f} %), best of "
+                  f"{len(finals)} finalists of {len(self.chains)} chains from {len(cands)} "
+                  "candidates")
+        score = SetScore(nominal.score, nominal.reachability, nominal.manipulability,
+                         tuple(range(len(configs))), nominal.subset_scores, nominal.per_config)
+        exact_evals = sum(t.n_evaluations for _, t in self.chains) + self.valid.n_evaluations
+        info = {
+            "samples": self.chains[0][1].draws.k,
+            "chains": [dataclasses.asdict(c) for c, _ in self.chains],
+            "validation_samples": self.valid.draws.k,
+            "chosen": label,
+            "expected_success": v.success,
+            "expected_accuracy": v.accuracy,
+            "candidates": [{"label": lb, "n_configs": len(cs)} for lb, cs in cands],
+            "finalists": [{"label": lb, "n_configs": len(cs), "success": sv.success,
+                           "accuracy": sv.accuracy} for (lb, cs), sv in zip(finals, val)],
+            "exact_evaluations": exact_evals,
+            "seconds": time.perf_counter() - t0,
+            "seconds_screen_refine": t_refine - t0,
+            "seconds_validate": time.perf_counter() - t_refine,
+        }
+        out = dataclasses.replace(result, configs=[dict(c) for c in configs], score=score,
+                                  reason=reason, evaluations=result.evaluations + exact_evals)
+        return out, info
+
+
+def _prior(train: SuccessEstimator, others: Sequence[Mapping[str, float]]
+           ) -> tuple[NDArray[np.bool_], FloatArray] | None:
+    """What fixed configurations reach in each of ``train``'s draws, each with the base
+    error of its own slot (a moving configuration takes the next slot)."""
+    if not others:
+        return None
+    r, m = train.reach([list(others)])
+    return r[0], m[0]
+
+
+def _values(train: SuccessEstimator, moving: Sequence[Mapping[str, float]], prior,
+            n: int) -> list[float]:
+    """``train``'s objective of each configuration taking the last slot of an ``n``-set
+    whose other configurations reach ``prior``."""
+    return [v.value for v in train.score_sets([[c] for c in moving], prior, n - 1)]

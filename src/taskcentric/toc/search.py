@@ -154,6 +154,10 @@ class TocSearch:
                 )
         self.lower, self.upper = lo, hi
         self.evaluations = 0
+        # each generation's best member of every run: (score, reachability, x), the
+        # candidates a robust selection ranks (many optima score within 1e-4 of each
+        # other and differ widely in robustness)
+        self.archive: list[tuple[float, float, FloatArray]] = []
 
     # ----------------------------------------------------------------- helpers
     def initial_means(self) -> list[FloatArray]:
@@ -234,6 +238,8 @@ class TocSearch:
                     f.append(-sc.score)
                     if best is None or sc.score > best[0]:
                         best = (sc.score, xs.copy(), sc)
+                g = int(np.argmin(f))
+                self.archive.append((scores[g].score, scores[g].reachability, XS[g].copy()))
                 es.tell(X, f)
                 iterations += 1
                 if self.progress:

@@ -29,7 +29,9 @@ from taskcentric import __version__
 from taskcentric.errors import InvalidInputError, ModelFileError
 
 # The fields a store is bound to; a resumed run must ask for the same values.
-CHECKED_FIELDS = ("task", "env", "person", "budget", "seed")
+CHECKED_FIELDS = ("task", "env", "person", "budget", "seed", "method")
+# stores written before the method was recorded hold the dissertation's TOC
+LEGACY_METHOD = "toc"
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -59,7 +61,7 @@ class ResultStore:
 
     Args:
         path: the SQLite file (created if missing).
-        task, env, person, budget, seed: what the results are for. Given on a new
+        task, env, person, budget, seed, method: what the results are for. Given on a new
             store they are recorded; given on an existing one they must match what
             is recorded. Leave them out to open a store only for reading.
     """
@@ -73,9 +75,11 @@ class ResultStore:
         person: str | None = None,
         budget: str | None = None,
         seed: int | None = None,
+        method: str | None = None,
     ) -> None:
         self.path = Path(path)
-        requested = dict(task=task, env=env, person=person, budget=budget, seed=seed)
+        requested = dict(task=task, env=env, person=person, budget=budget, seed=seed,
+                         method=method)
         if not self.path.exists() and all(v is None for v in requested.values()):
             raise ModelFileError(
                 str(self.path), "no such result store (create one with 'taskcentric toc build')"
@@ -115,14 +119,18 @@ class ResultStore:
         person: str | None = None,
         budget: str | None = None,
         seed: int | None = None,
+        method: str | None = None,
     ) -> None:
         """Record these fields if the store has none yet; otherwise they must match."""
         requested = {
             k: str(v)
-            for k, v in dict(task=task, env=env, person=person, budget=budget, seed=seed).items()
+            for k, v in dict(task=task, env=env, person=person, budget=budget, seed=seed,
+                             method=method).items()
             if v is not None
         }
         stored = self.meta
+        if "task" in stored and "method" not in stored:
+            stored["method"] = LEGACY_METHOD
         for field in CHECKED_FIELDS:
             if field in requested and field in stored and stored[field] != requested[field]:
                 raise InvalidInputError(

@@ -29,7 +29,7 @@ from scipy.stats import qmc
 from taskcentric.errors import InvalidInputError, MissingDependencyError
 from taskcentric.models.scene import Scene
 from taskcentric.progress import Progress
-from taskcentric.toc.api import BUDGETS, optimize
+from taskcentric.toc.api import BUDGETS, METHODS, optimize
 from taskcentric.toc.store import ResultStore
 
 # Sample values are rounded to this many decimals (0.1 mm, 0.1 mrad) before
@@ -156,6 +156,7 @@ def _optimize_job(job: dict[str, Any]) -> dict[str, Any]:
         seed=job["seed"],
         max_configs=job["max_configs"],
         uncontrollable=job["uncontrollable"],
+        method=job.get("method", "toc_robust"),
     )
 
 
@@ -172,6 +173,7 @@ def run_sweep(
     workers: int = 1,
     scheduler: str | None = None,
     progress: bool | ProgressCallback = True,
+    method: str = "toc_robust",
 ) -> SweepReport:
     """Optimize every sample not yet in ``store``; each result is stored as it arrives.
 
@@ -179,7 +181,7 @@ def run_sweep(
         task, env, person: built-in names or files (as :func:`~taskcentric.toc.api.optimize`).
         samples: uncontrollable values per sample, e.g. from :func:`sample_uncontrollable`.
         store: where results go; it must be for the same task/env/person/budget/seed.
-        budget, max_configs: as for ``optimize``. Each sample's optimizer seed is
+        budget, max_configs, method: as for ``optimize``. Each sample's optimizer seed is
             :func:`sample_seed` of ``seed`` and the sample key.
         workers: 1 runs in this process; more runs a local process pool.
         scheduler: ``tcp://HOST:PORT`` of a Dask scheduler to run on instead (needs
@@ -204,7 +206,9 @@ def run_sweep(
         raise InvalidInputError(
             "--scheduler", scheduler, "a Dask scheduler address tcp://HOST:PORT"
         )
-    store.check_meta(task=task, env=env, person=person, budget=budget, seed=seed)
+    if method not in METHODS:
+        raise InvalidInputError("--method", method, choices=METHODS)
+    store.check_meta(task=task, env=env, person=person, budget=budget, seed=seed, method=method)
 
     allowed = set(Scene(env, person).parameter_names("uncontrollable"))
     by_key: dict[str, dict[str, float]] = {}
@@ -223,6 +227,7 @@ def run_sweep(
             person=person,
             budget=budget,
             max_configs=max_configs,
+            method=method,
             seed=sample_seed(seed, key),
             uncontrollable=by_key[key],
         )
