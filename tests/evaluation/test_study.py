@@ -88,3 +88,20 @@ def test_wilson_interval():
     lo, hi = wilson_interval(200, 200)
     assert hi == 1.0 and lo == pytest.approx(0.9812, abs=1e-3)
     assert all(np.isnan(wilson_interval(0, 0)))
+
+
+def test_study_rows_skip_the_stored_correlation_figure(tmp_path):
+    """A resumed study reads its rows back from a store that also holds Fig. 2.13's
+    data, which has no method (it crashed on it once)."""
+    from taskcentric.evaluation.study import study_rows
+    from taskcentric.toc.store import ResultStore
+
+    with ResultStore(tmp_path / "s.sqlite", task="chapter2", env="bed", person="male_50th",
+                     budget="quick", seed=0) as store:
+        row = {"env": "bed", "task": "shaving", "method": "toc", "success_rate": 0.5}
+        store.put("bed|shaving|toc|12", {}, row, 1.0)
+        store.put("bed|shaving|ik|12", {}, {**row, "method": "ik"}, 1.0)
+        store.put("correlation|wiping_mouth|bed|50|12", {}, {"scores": [1.0]}, 1.0)
+        store.put("bed|feeding|toc|12", {}, {**row, "task": "feeding"}, 1.0)
+        got = study_rows(store, 12, ["toc"], {("bed", "shaving")})
+    assert got == [row]

@@ -45,6 +45,17 @@ def test_evaluate_json(capsys, quick_result):
     assert d["trials"] == 20 and 0 <= d["success_rate"] <= d["accuracy_mean"] <= 1
 
 
+def test_evaluate_says_what_the_rate_means(capsys, quick_result):
+    code, out, _ = run(capsys, "toc", "evaluate", "--result", str(quick_result / "result.json"),
+                       "--trials", "10", "--seed", "1")
+    line = out.strip().splitlines()[-1]
+    assert code == 0 and "% of 10 trials reach every goal of wiping_mouth" in line
+    assert "x 2.5 cm, y 5.0 cm" in line and "1 cm / 5 deg" in line
+    code, out, _ = run(capsys, "toc", "evaluate", "--result", str(quick_result / "result.json"),
+                       "--trials", "10", "--error-model", "original_code")
+    assert "no base error" in out.strip().splitlines()[-1]
+
+
 def test_same_seed_same_result(tmp_path, quick_result):
     assert main(["toc", "optimize", "--task", "wiping_mouth", "--budget", "quick",
                  "--max-configs", "1", "--seed", "3", "--quiet", "--no-figures",

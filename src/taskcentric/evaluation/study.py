@@ -90,6 +90,15 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
             "evaluations": result["evaluations"]}
 
 
+def study_rows(store, trials: int, methods: Sequence[str],
+               pairs: set[tuple[str, str]]) -> list[dict[str, Any]]:
+    """The stored method rows of these pairs and trial count (not the stored
+    correlation figure, which has no method)."""
+    return [s.result for k, s in store.items()
+            if k.endswith(f"|{trials}") and s.result.get("method") in methods
+            and (s.result["env"], s.result["task"]) in pairs]
+
+
 @dataclass
 class StudyResult:
     rows: list[dict[str, Any]]
@@ -175,9 +184,7 @@ def run_study(
         if progress:
             progress(done, total, key)
     pairs = set(study_pairs(envs, tasks))
-    rows = [s.result for k, s in store.items()
-            if k.endswith(f"|{trials}") and s.result["method"] in methods
-            and (s.result["env"], s.result["task"]) in pairs]
+    rows = study_rows(store, trials, methods, pairs)
     pooled = _statistics(rows)
     maps = _robustness_figures(out, rows, person)
     extras: dict[str, Any] = {}
@@ -448,8 +455,9 @@ def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
                 lo, hi = wilson_interval(k, n)
                 p = k / n if n else np.nan
                 vals.append(100 * p)
-                errs[0].append(100 * (p - lo) if n else 0.0)
-                errs[1].append(100 * (hi - p) if n else 0.0)
+                # max(0, .): at 0 or 1 successes the bound equals p up to rounding
+                errs[0].append(max(0.0, 100 * (p - lo)) if n else 0.0)
+                errs[1].append(max(0.0, 100 * (hi - p)) if n else 0.0)
             ax.bar(np.arange(len(tasks)) + (i - (len(methods) - 1) / 2) * wdt, vals, wdt,
                    yerr=errs, capsize=2, label=m.replace("_", " "))
         ax.set_xticks(np.arange(len(tasks)), [t.replace("_", "\n") for t in tasks], fontsize=8)
