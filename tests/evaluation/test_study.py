@@ -86,7 +86,7 @@ def test_wilson_interval():
     lo, hi = wilson_interval(100, 200)
     assert (lo, hi) == (pytest.approx(0.4314, abs=1e-3), pytest.approx(0.5686, abs=1e-3))
     lo, hi = wilson_interval(200, 200)
-    assert hi == 1.0 and lo == pytest.approx(0.9812, abs=1e-3)
+    assert hi == pytest.approx(1.0) and lo == pytest.approx(0.9812, abs=1e-3)
     assert all(np.isnan(wilson_interval(0, 0)))
 
 

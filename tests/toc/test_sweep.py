@@ -446,3 +446,20 @@ def test_cli_build_and_query(swept, tmp_path, capsys, count_jobs):
                 str(lookup),
             ]
         )
+
+
+def test_store_records_the_method_and_old_stores_hold_toc(tmp_path):
+    """A store records the method it is for; one with samples and no recorded method
+    was written before methods were recorded and holds the dissertation's TOC."""
+    s = ResultStore(tmp_path / "new.sqlite", **META)
+    s.check_meta(method="toc_robust")  # empty, no method yet: recorded
+    assert s.meta["method"] == "toc_robust"
+    with pytest.raises(InvalidInputError, match="method"):
+        s.check_meta(method="toc")
+    s.close()
+    old = ResultStore(tmp_path / "old.sqlite", **META)
+    old.put("k", {"person/offset_x": 0.0}, {"score": 1.0}, 1.0)
+    with pytest.raises(InvalidInputError, match="'toc' as stored"):
+        old.check_meta(method="toc_robust")
+    old.check_meta(method="toc")
+    old.close()

@@ -30,7 +30,8 @@ from taskcentric.errors import InvalidInputError, ModelFileError
 
 # The fields a store is bound to; a resumed run must ask for the same values.
 CHECKED_FIELDS = ("task", "env", "person", "budget", "seed", "method")
-# stores written before the method was recorded hold the dissertation's TOC
+# a store with samples but no recorded method was written before the method was
+# recorded: its samples are the dissertation's TOC
 LEGACY_METHOD = "toc"
 
 _SCHEMA = """
@@ -129,8 +130,8 @@ class ResultStore:
             if v is not None
         }
         stored = self.meta
-        if "task" in stored and "method" not in stored:
-            stored["method"] = LEGACY_METHOD
+        if "task" in stored and "method" not in stored and len(self):
+            stored["method"] = LEGACY_METHOD  # samples computed before methods were recorded
         for field in CHECKED_FIELDS:
             if field in requested and field in stored and stored[field] != requested[field]:
                 raise InvalidInputError(
