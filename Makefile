@@ -26,6 +26,7 @@ bench: $(STAMP)
 	mkdir -p out
 	$(PY) benchmarks/bench_reach.py --json out/bench_reach.json
 	$(PY) benchmarks/bench_toc.py --json out/bench_toc.json
+	$(PY) benchmarks/bench_query.py --json out/bench_query.json
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks

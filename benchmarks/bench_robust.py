@@ -78,11 +78,26 @@ def main(argv: list[str] | None = None) -> int:
             for person in a.people.split(",") for env, task in pairs
             for seed in a.seeds.split(",") for m in a.methods.split(",")]
     t0 = time.perf_counter()
+    rows: list[dict] = []
+
+    def write(summary: dict | None = None) -> None:
+        # after every finished run, so an interrupted benchmark keeps what it measured
+        if a.json:
+            Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+            Path(a.json).write_text(json.dumps(
+                {"version": __version__, "command": " ".join(sys.argv),
+                 "wall_seconds": time.perf_counter() - t0, "finished": summary is not None,
+                 "summary": summary, "rows": rows}, indent=1))
+
     if a.workers > 1:
         with ProcessPoolExecutor(a.workers) as ex:
-            rows = list(ex.map(run_one, jobs))
+            for row in ex.map(run_one, jobs):
+                rows.append(row)
+                write()
     else:
-        rows = [run_one(j) for j in jobs]
+        for j in jobs:
+            rows.append(run_one(j))
+            write()
     summary = {}
     for m in a.methods.split(","):
         rs = [r for r in rows if r["method"] == m]
@@ -97,11 +112,7 @@ def main(argv: list[str] | None = None) -> int:
               f"code's model {100 * s['pooled_success_original_code']:.1f} %")
     wall = time.perf_counter() - t0
     print(f"wall {wall:.0f} s on {a.workers} worker(s)")
-    if a.json:
-        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(a.json).write_text(json.dumps(
-            {"version": __version__, "command": " ".join(sys.argv), "wall_seconds": wall,
-             "summary": summary, "rows": rows}, indent=1))
+    write(summary)
     return 0
 
 

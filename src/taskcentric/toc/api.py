@@ -119,6 +119,8 @@ def optimize(
         "method": method if objective == "toc" else objective,
         "robust_samples": robust_samples if robust else 0,
         "error_model": error_model if robust else None,
+        # the models score, reachability and per_config are measured on
+        "score_model": "exact" if robust else "optimization",
         "validation": validation,
         "n_configs": len(res.configs),
         "reason": res.reason,

@@ -138,7 +138,8 @@ class SuccessEstimator:
 
     def __init__(self, scene: Scene, task: TaskSpec, draws: ErrorDraws, *,
                  arm: str | None = None, nominal: Mapping[str, float] | None = None) -> None:
-        self.scorer = TocScorer(scene, task, arm=arm)
+        # the person where estimated: what the draws perturb, and the error-free case
+        self.scorer = TocScorer(scene, task, arm=arm, uncontrollable=nominal)
         self.draws = draws
         self.weights = np.asarray(task.weights, dtype=float)
         base = {n: p.default for n, p in scene.parameters.items() if p.role == "uncontrollable"}
@@ -405,7 +406,10 @@ class RobustToc:
         best = max(range(len(finals)), key=lambda i: (key[i], -len(finals[i][1]), -i))
         label, configs = finals[best]
         v = val[best]
-        nominal = self.search.scorer.score_sets([configs])[0]
+        # the result's score, reach and per-configuration goals are on the exact
+        # models the choice was made on, the person where estimated: a set chosen
+        # there may reach less on the inflated optimization models
+        nominal = self.valid.scorer.score_sets([configs])[0]
         reason = (f"{len(configs)} configuration(s) of candidate {label}: success in "
                   f"{100 * v.success:.1f} % of {self.valid.draws.k} held-out draws of the error "
                   f"model on the exact models (goals reached {100 * v.accuracy:.1f} %), best of "
