@@ -43,7 +43,7 @@ def run_one(job: dict) -> dict:
 
     t0 = time.perf_counter()
     res = optimize(job["task"], job["env"], person=job["person"], budget=job["budget"],
-                   seed=job["seed"], method=job["method"])
+                   seed=job["seed"], method=job["method"], effort=job["effort"])
     seconds = time.perf_counter() - t0
     mc_seed = pair_seed(0, job["env"], job["task"])
     mc = evaluate(res, trials=job["trials"], seed=mc_seed)
@@ -67,6 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--people", default="male_50th")
     ap.add_argument("--methods", default="toc_robust")
     ap.add_argument("--budget", default="paper", choices=("quick", "paper"))
+    ap.add_argument("--effort", default="standard", choices=("standard", "thorough"))
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", help="write the rows and the summary here")
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     pairs = ([tuple(p.split(":", 1)) for p in a.pairs.split(",") if p] if a.pairs
              else default_pairs())
     jobs = [dict(person=person, env=env, task=task, seed=int(seed), method=m, budget=a.budget,
-                 trials=a.trials)
+                 trials=a.trials, effort=a.effort)
             for person in a.people.split(",") for env, task in pairs
             for seed in a.seeds.split(",") for m in a.methods.split(",")]
     t0 = time.perf_counter()

@@ -306,7 +306,7 @@ def cmd_toc_optimize(args: argparse.Namespace) -> int:
                       max_configs=args.max_configs, arm=args.arm, bounds=bounds,
                       progress=lambda n, label: bar.update(n, label), scene=scene,
                       method=args.method, robust_samples=args.robust_samples,
-                      error_model=args.error_model)
+                      error_model=args.error_model, effort=args.effort)
     bar.close()
     write_result(out / "result.json", result)
     print(f"{result['task']} in {result['env']}: score {result['score']:.4f}, reachability "
@@ -545,6 +545,9 @@ def build_parser() -> argparse.ArgumentParser:
                     default="dissertation",
                     help="toc_robust: the error model to hold under (default: as the "
                          "dissertation states it)")
+    to.add_argument("--effort", choices=("standard", "thorough"), default="standard",
+                    help="toc_robust: refinement effort; thorough runs about 2.5x longer on "
+                         "hard tasks and lifts some of them (see the README)")
     to.add_argument("--no-figures", action="store_true", help="skip configs.png/score_map.png")
     to.add_argument("--quiet", action="store_true", help="no progress line")
     to.add_argument("--out", required=True, help="directory for result.json and figures")

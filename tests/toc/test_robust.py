@@ -116,3 +116,14 @@ def test_optimize_defaults_to_toc_robust_and_beats_toc_under_error():
         optimize("wiping_mouth", "bed", budget="quick", method="nope")
     with pytest.raises(InvalidInputError, match="robust-samples"):
         optimize("wiping_mouth", "bed", budget="quick", robust_samples=1)
+
+
+def test_bad_method_effort_and_error_model_fail_before_any_search():
+    from taskcentric.toc.api import optimize
+    from taskcentric.toc.robust import EFFORTS
+
+    assert set(EFFORTS) == {"standard", "thorough"}
+    for kw, name in ((dict(method="nope"), "--method"), (dict(effort="max"), "--effort"),
+                     (dict(error_model="x"), "--error-model")):
+        with pytest.raises(InvalidInputError, match=name):
+            optimize("wiping_mouth", "bed", budget="quick", **kw)

@@ -19,7 +19,7 @@ from taskcentric.models.scene import Scene
 from taskcentric.tasks import load_task
 from taskcentric.toc.montecarlo import ERROR_MODELS, MonteCarloResult, monte_carlo
 from taskcentric.toc.result import config_from_json, config_to_json
-from taskcentric.toc.robust import SEARCH_SAMPLES, RobustToc
+from taskcentric.toc.robust import EFFORTS, SEARCH_SAMPLES, RobustToc
 from taskcentric.toc.scoring import TocScorer
 from taskcentric.toc.search import SearchSettings, TocSearch
 
@@ -51,13 +51,15 @@ def optimize(
     robust_samples: int = SEARCH_SAMPLES,
     exact_scene: Scene | None = None,
     error_model: str = "dissertation",
+    effort: str = "standard",
 ) -> dict[str, Any]:
     """Choose configurations for ``task`` in room ``env``; returns the result dict.
 
     ``method`` ``toc_robust`` (the default, :mod:`taskcentric.toc.robust`) chooses
     among TOC's candidates and refines them for success under ``error_model`` on
     the exact models (``exact_scene``, built when not given), with
-    ``robust_samples`` draws; ``toc`` is the dissertation's objective alone.
+    ``robust_samples`` draws and ``effort`` (:data:`~taskcentric.toc.robust.EFFORTS`);
+    ``toc`` is the dissertation's objective alone.
 
     ``objective``/``capability_map``/``target`` select a baseline's objective (see
     :class:`~taskcentric.toc.scoring.TocScorer`) and an early-stop score.
@@ -72,6 +74,8 @@ def optimize(
         raise InvalidInputError("--method", method, choices=METHODS)
     if error_model not in ERROR_MODELS:
         raise InvalidInputError("--error-model", error_model, choices=ERROR_MODELS)
+    if effort not in EFFORTS:
+        raise InvalidInputError("--effort", effort, choices=EFFORTS)
     robust = method == "toc_robust" and objective == "toc"
     t0 = time.perf_counter()
     spec = load_task(task)
@@ -101,7 +105,7 @@ def optimize(
         exact = exact_scene or make_scene(env, person, variant="exact")
         rob = RobustToc(search, exact, spec, samples=robust_samples, max_configs=max_configs,
                         error_model=error_model, nominal=uncontrollable, arm=scorer.arm,
-                        progress=progress)
+                        chains=EFFORTS[effort], progress=progress)
         res, validation = rob.run(res)
     return {
         "task": spec.name,
@@ -119,6 +123,7 @@ def optimize(
         "method": method if objective == "toc" else objective,
         "robust_samples": robust_samples if robust else 0,
         "error_model": error_model if robust else None,
+        "effort": effort if robust else None,
         # the models score, reachability and per_config are measured on
         "score_model": "exact" if robust else "optimization",
         "validation": validation,

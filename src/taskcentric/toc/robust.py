@@ -271,6 +271,11 @@ class Chain:
 # 69.5 % (cleaning legs, which the inflated draws rank wrongly); both, choosing on
 # the held-out draws of the true model: the README's figures.
 CHAINS = (Chain(1.0, 0.25), Chain(1.5, 0.1))
+# ``--effort thorough``: the same chains with larger refinement runs (popsize 16, up
+# to 30 generations, patience 8), about 2.5x the default's time on a hard pair;
+# measured on the tall heavy man cleaning the arms in the bed: 69 % -> 97.5 %
+EFFORTS = {"standard": CHAINS,
+           "thorough": (Chain(1.0, 0.25, 16, 30, 8), Chain(1.5, 0.1, 16, 30, 8))}
 
 
 class RobustToc:
