@@ -29,6 +29,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from taskcentric import __version__  # noqa: E402
+from taskcentric.toc import EFFORT_NAMES  # noqa: E402
 
 
 def default_pairs() -> list[tuple[str, str]]:
@@ -67,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--people", default="male_50th")
     ap.add_argument("--methods", default="toc_robust")
     ap.add_argument("--budget", default="paper", choices=("quick", "paper"))
-    ap.add_argument("--effort", default="standard", choices=("standard", "thorough"))
+    ap.add_argument("--effort", default=EFFORT_NAMES[0], choices=EFFORT_NAMES)
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--json", help="write the rows and the summary here")

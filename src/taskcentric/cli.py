@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 from taskcentric.errors import InvalidInputError, TaskcentricError  # noqa: E402
 from taskcentric.evaluation.methods import METHODS  # noqa: E402
-from taskcentric.toc import ROBUST_SAMPLES  # noqa: E402
+from taskcentric.toc import EFFORT_NAMES, ROBUST_SAMPLES, TOC_METHODS  # noqa: E402
 
 ARMS = ("left", "right")
 
@@ -364,22 +364,18 @@ def cmd_toc_evaluate(args: argparse.Namespace) -> int:
 def success_sentence(mc, result: dict, error_model: str) -> str:
     """What a Monte Carlo success rate means, in one line."""
     from taskcentric.toc.api import make_scene
-    from taskcentric.toc.montecarlo import ERROR_MODELS
+    from taskcentric.toc.montecarlo import ERROR_MODELS, error_sigmas
 
     scene = make_scene(result.get("env_source", result["env"]), result.get("person", "male_50th"))
     model = ERROR_MODELS[error_model]
+    sig_person, sig_base = error_sigmas(scene, **model)
     person = []
-    for name, p in scene.parameters.items():
-        if p.role != "uncontrollable":
-            continue
-        sig = model["person_sigma"].get(name, p.sigma)
+    for name, sig in sig_person.items():
         what = name.split("/")[-1].replace("offset_", "")
         person.append(f"{what} {np.degrees(sig):.1f} deg" if "yaw" in name
                       else f"{what} {100 * sig:.1f} cm")
-    err = scene.room.robot.error
-    yaw = np.degrees(err.get("theta", 0.0))
-    base = (f"the base off by {100 * err.get('x', 0):.0f} cm / {yaw:.0f} deg (1 sigma) at each "
-            "configuration" if model["base_error"]
+    base = (f"the base off by {100 * sig_base[0]:.0f} cm / {np.degrees(sig_base[2]):.0f} deg "
+            "(1 sigma) at each configuration" if model["base_error"]
             else "no base error (as the original's code)")
     n = len(result["configs"])
     return (f"{100 * mc.success_rate:.1f} % of {mc.trials} trials reach every goal of "
@@ -526,7 +522,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--budget", choices=("quick", "paper"), default="paper")
         sp.add_argument("--max-configs", type=int, default=2, help="1 or 2")
         sp.add_argument("--seed", type=int, default=0)
-        sp.add_argument("--method", choices=("toc_robust", "toc"), default="toc_robust",
+        sp.add_argument("--method", choices=TOC_METHODS, default=TOC_METHODS[0],
                         help="toc_robust (default): chosen for success under the room's error "
                              "model on the exact models; toc: the dissertation's objective alone")
 
@@ -545,7 +541,7 @@ def build_parser() -> argparse.ArgumentParser:
                     default="dissertation",
                     help="toc_robust: the error model to hold under (default: as the "
                          "dissertation states it)")
-    to.add_argument("--effort", choices=("standard", "thorough"), default="standard",
+    to.add_argument("--effort", choices=EFFORT_NAMES, default=EFFORT_NAMES[0],
                     help="toc_robust: refinement effort; thorough runs about 2.5x longer on "
                          "hard tasks and lifts some of them (see the README)")
     to.add_argument("--no-figures", action="store_true", help="skip configs.png/score_map.png")

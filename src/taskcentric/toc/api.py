@@ -17,14 +17,15 @@ from taskcentric import __version__
 from taskcentric.errors import InvalidInputError
 from taskcentric.models.scene import Scene
 from taskcentric.tasks import load_task
+from taskcentric.toc import ROBUST_SAMPLES, TOC_METHODS
 from taskcentric.toc.montecarlo import ERROR_MODELS, MonteCarloResult, monte_carlo
 from taskcentric.toc.result import config_from_json, config_to_json
-from taskcentric.toc.robust import EFFORTS, SEARCH_SAMPLES, RobustToc
+from taskcentric.toc.robust import EFFORTS, RobustToc, check_samples
 from taskcentric.toc.scoring import TocScorer
 from taskcentric.toc.search import SearchSettings, TocSearch
 
 BUDGETS = ("quick", "paper")
-METHODS = ("toc_robust", "toc")  # the default first
+METHODS = TOC_METHODS  # the default first
 
 
 def make_scene(env: str, person: str = "male_50th", *, variant: str = "optimization") -> Scene:
@@ -48,7 +49,7 @@ def optimize(
     capability_map=None,
     target: float | None = None,
     method: str = "toc_robust",
-    robust_samples: int = SEARCH_SAMPLES,
+    robust_samples: int = ROBUST_SAMPLES,
     exact_scene: Scene | None = None,
     error_model: str = "dissertation",
     effort: str = "standard",
@@ -77,6 +78,8 @@ def optimize(
     if effort not in EFFORTS:
         raise InvalidInputError("--effort", effort, choices=EFFORTS)
     robust = method == "toc_robust" and objective == "toc"
+    if robust:
+        check_samples(robust_samples)  # before the search, not after it
     t0 = time.perf_counter()
     spec = load_task(task)
     scene = scene or make_scene(env, person)

@@ -16,6 +16,7 @@ import time
 from typing import Any
 
 from taskcentric.errors import InvalidInputError
+from taskcentric.toc import TOC_METHODS
 
 # query flag -> (lookup feature, conversion to the feature's unit)
 QUERY_FEATURES = {
@@ -48,7 +49,7 @@ def add_build_parser(subparsers: Any) -> argparse.ArgumentParser:
     b.add_argument("--budget", choices=("quick", "paper"), default="paper")
     b.add_argument("--max-configs", type=int, choices=(1, 2), default=2)
     b.add_argument("--seed", type=int, default=0)
-    b.add_argument("--method", choices=("toc_robust", "toc"), default="toc_robust",
+    b.add_argument("--method", choices=TOC_METHODS, default=TOC_METHODS[0],
                    help="toc_robust (default): each sample's configurations chosen for success "
                         "under the room's error model; toc: the dissertation's objective")
     where = b.add_mutually_exclusive_group()

@@ -33,6 +33,20 @@ ERROR_MODELS: dict[str, dict] = {
 }
 
 
+def error_sigmas(scene: Scene, *, base_error: bool = True,
+                 person_sigma: Mapping[str, float] | None = None,
+                 ) -> tuple[dict[str, float], NDArray[np.float64]]:
+    """The error's standard deviations: per uncontrollable parameter (the room's
+    ``sigma`` unless ``person_sigma`` overrides it) and of the robot base's (x, y,
+    theta) (the room's ``robot.error``; zeros without ``base_error``). Takes an
+    entry of :data:`ERROR_MODELS` as keywords."""
+    person = {n: float((person_sigma or {}).get(n, p.sigma))
+              for n, p in scene.parameters.items() if p.role == "uncontrollable"}
+    err = scene.room.robot.error
+    base = np.array([err.get("x", 0.0), err.get("y", 0.0), err.get("theta", 0.0)])
+    return person, base if base_error else np.zeros(3)
+
+
 @dataclass(frozen=True)
 class MonteCarloResult:
     success_rate: float
@@ -77,9 +91,7 @@ def monte_carlo(
     rng = np.random.default_rng(seed)
     unc = {n: p for n, p in scene.parameters.items() if p.role == "uncontrollable"}
     nominal = {n: float((nominal or {}).get(n, p.default)) for n, p in unc.items()}
-    err = scene.room.robot.error
-    sig_person = {n: (person_sigma or {}).get(n, p.sigma) for n, p in unc.items()}
-    sig_base = np.array([err.get("x", 0.0), err.get("y", 0.0), err.get("theta", 0.0)])
+    sig_person, sig_base = error_sigmas(scene, person_sigma=person_sigma)
     scorer = TocScorer(scene, task)
     n = task.n_goals
     success = np.zeros(trials, dtype=bool)

@@ -60,14 +60,13 @@ from numpy.typing import NDArray
 from taskcentric.errors import InvalidInputError
 from taskcentric.models.scene import Scene
 from taskcentric.tasks.spec import TaskSpec
-from taskcentric.toc import ROBUST_SAMPLES
-from taskcentric.toc.montecarlo import ERROR_MODELS
-from taskcentric.toc.scoring import FAR_M, SetScore, TocScorer
-from taskcentric.toc.search import SearchResult, TocSearch
+from taskcentric.toc import EFFORT_NAMES, ROBUST_SAMPLES
+from taskcentric.toc.montecarlo import ERROR_MODELS, error_sigmas
+from taskcentric.toc.scoring import SetScore, TocScorer
+from taskcentric.toc.search import SearchResult, TocSearch, cma_bounds
 
 FloatArray = NDArray[np.float64]
 
-SEARCH_SAMPLES = ROBUST_SAMPLES  # draws that screen and refine (``--robust-samples``)
 VALIDATION_SAMPLES = 128  # held-out draws that choose the final set
 N_CANDIDATES = 12  # diverse archive members screened
 N_FINALISTS = 4  # best screened candidates that go on to the held-out draws unrefined
@@ -76,6 +75,12 @@ MANIP_WEIGHT = 0.02
 PAIR_MARGIN = 0.02  # success a second configuration must add to be kept
 SEARCH_STREAM, VALIDATION_STREAM = 0x70B57, 0x7A11D
 BASE_KEYS = ("base_x", "base_y", "base_theta")
+
+
+def check_samples(samples: object) -> None:
+    """``--robust-samples``: a whole number of draws >= 2."""
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
+        raise InvalidInputError("--robust-samples", samples, "a whole number >= 2")
 
 
 @dataclass(frozen=True)
@@ -99,17 +104,11 @@ class ErrorDraws:
                error_model: str = "dissertation", scale: float = 1.0) -> ErrorDraws:
         if error_model not in ERROR_MODELS:
             raise InvalidInputError("error model", error_model, choices=ERROR_MODELS)
-        model = ERROR_MODELS[error_model]
+        sig_person, sig_b = error_sigmas(scene, **ERROR_MODELS[error_model])
         rng = np.random.default_rng([abs(int(seed)), int(stream), int(seed < 0)])
-        unc = [p for p in scene.parameters.values() if p.role == "uncontrollable"]
-        sig = np.array([model["person_sigma"].get(p.name, p.sigma) for p in unc], dtype=float)
-        err = scene.room.robot.error
-        sig_b = np.array([err.get("x", 0.0), err.get("y", 0.0), err.get("theta", 0.0)])
-        if not model["base_error"]:
-            sig_b = np.zeros(3)
-        person = rng.normal(size=(k, len(unc))) * sig * scale
-        base = rng.normal(size=(k, slots, 3)) * sig_b * scale
-        return cls(tuple(p.name for p in unc), person, base)
+        person = rng.normal(size=(k, len(sig_person))) * np.array(list(sig_person.values()))
+        base = rng.normal(size=(k, slots, 3)) * sig_b
+        return cls(tuple(sig_person), person * scale, base * scale)
 
 
 @dataclass(frozen=True)
@@ -184,9 +183,9 @@ class SuccessEstimator:
             reached |= prior[0]
             manip += prior[1]
         person = [dict(zip(d.person_names, row.tolist())) for row in self.person]
-        scene = sc.scene
         for slot in range(max((len(cs) for cs in sets), default=0)):
             for free in sc.free_grid:
+                free_values = dict(zip(sc.free_names, free))
                 cases, owners = [], []
                 for i, cs in enumerate(sets):
                     if slot >= len(cs):
@@ -196,16 +195,12 @@ class SuccessEstimator:
                         todo = ~reached[i, t]
                         if not todo.any():
                             continue
-                        values = {**sc._nominal, **c, **person[t],
-                                  **dict(zip(sc.free_names, free))}
+                        values = {**sc._nominal, **c, **person[t], **free_values}
                         for j, key in enumerate(BASE_KEYS):
                             values[key] = float(c[key] + d.base[t, first_slot + slot, j])
                         self.n_evaluations += 1
-                        scene.configure(values, arm=sc.arm)
-                        goals = scene.goals_world(sc.task)
-                        xy = np.array([values["base_x"], values["base_y"]])
-                        if (np.linalg.norm(goals[:, :2, 3] - xy, axis=1).min() > FAR_M
-                                or scene.robot_in_collision()):
+                        goals, _, placed = sc.place(values)
+                        if placed != "ok":
                             continue
                         idx = np.flatnonzero(todo)
                         cases.append(sc.evaluator.case(goals[idx]))
@@ -274,8 +269,8 @@ CHAINS = (Chain(1.0, 0.25), Chain(1.5, 0.1))
 # ``--effort thorough``: the same chains with larger refinement runs (popsize 16, up
 # to 30 generations, patience 8), about 2.5x the default's time on a hard pair;
 # measured on the tall heavy man cleaning the arms in the bed: 69 % -> 97.5 %
-EFFORTS = {"standard": CHAINS,
-           "thorough": (Chain(1.0, 0.25, 16, 30, 8), Chain(1.5, 0.1, 16, 30, 8))}
+EFFORTS = dict(zip(EFFORT_NAMES, (
+    CHAINS, (Chain(1.0, 0.25, 16, 30, 8), Chain(1.5, 0.1, 16, 30, 8)))))
 
 
 class RobustToc:
@@ -293,12 +288,11 @@ class RobustToc:
     """
 
     def __init__(self, search: TocSearch, exact: Scene, task: TaskSpec, *,
-                 samples: int = SEARCH_SAMPLES, max_configs: int = 2,
+                 samples: int = ROBUST_SAMPLES, max_configs: int = 2,
                  error_model: str = "dissertation", nominal: Mapping[str, float] | None = None,
                  arm: str | None = None, chains: Sequence[Chain] = CHAINS,
                  progress: Callable[[int, str], None] | None = None) -> None:
-        if isinstance(samples, bool) or not isinstance(samples, int) or samples < 2:
-            raise InvalidInputError("--robust-samples", samples, "a whole number >= 2")
+        check_samples(samples)
         if not chains:
             raise InvalidInputError("chains", chains, "at least one chain")
         self.search, self.exact, self.task = search, exact, task
@@ -327,12 +321,9 @@ class RobustToc:
         others = [c for j, c in enumerate(configs) if j != slot]
         prior = _prior(train, others)
         lo, hi = s.lower, s.upper
-        fixed = hi - lo <= 0
         x0 = np.clip([configs[slot][k] for k in s.names], lo, hi)
         opts = {"popsize": chain.popsize, "maxiter": chain.maxiter,
-                "CMA_stds": s._stds(1).tolist(),
-                "bounds": [np.where(fixed, lo - 1e-9, lo).tolist(),
-                           np.where(fixed, hi + 1e-9, hi).tolist()],
+                "CMA_stds": s.stds(1).tolist(), "bounds": cma_bounds(lo, hi),
                 "seed": (s.seed * 7919 + sum(map(ord, label))) % (2**31 - 1) + 1,
                 "verbose": -9, "verb_log": 0, "verb_disp": 0, "tolfun": 1e-4,
                 "tolflatfitness": 3}

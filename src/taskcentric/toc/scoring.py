@@ -146,18 +146,15 @@ class TocScorer:
         cases, owners = [], []
         for k, config in enumerate(configs):
             self.n_evaluations += 1
-            base_xy = np.array([config["base_x"], config["base_y"]])
             st = {"best_h": -np.inf, "status": "unreached", "ok": False}
             for b in self.free_grid:
                 # a configuration's own uncontrollable values (robust scoring) win
                 values = {**self._nominal, **self.uncontrollable, **config,
                           **dict(zip(self.free_names, b))}
-                self.scene.configure(values, arm=self.arm)
-                goals = self.scene.goals_world(self.task)
-                d = float(np.linalg.norm(goals[:, :2, 3] - base_xy, axis=1).min())
-                if d > FAR_M:
+                goals, d, placed = self.place(values)
+                if placed == "far":
                     h, status = -1.0 - 2.0 * (d - FAR_M), "far"
-                elif self.scene.robot_in_collision():
+                elif placed == "base_collision":
                     h, status = -0.75 - 0.2 * (FAR_M - d) / FAR_M, "base_collision"
                 else:
                     st["ok"] = True
@@ -192,6 +189,18 @@ class TocScorer:
             status = "ok" if good else ("unreached" if st["ok"] else st["status"])
             out.append(ConfigScore(reached[k], manip[k], float(st["best_h"]), status, value))
         return out
+
+    def place(self, values: Mapping[str, float]) -> tuple[FloatArray, float, str]:
+        """Configure the scene at ``values`` (every scene parameter): the goals in the
+        world ``(n, 4, 4)``, the horizontal distance from the base to the nearest goal
+        [m], and ``far`` (beyond ``FAR_M``), ``base_collision`` or ``ok``."""
+        self.scene.configure(values, arm=self.arm)
+        goals = self.scene.goals_world(self.task)
+        xy = np.array([values["base_x"], values["base_y"]])
+        d = float(np.linalg.norm(goals[:, :2, 3] - xy, axis=1).min())
+        if d > FAR_M:
+            return goals, d, "far"
+        return goals, d, "base_collision" if self.scene.robot_in_collision() else "ok"
 
     # -- sets ---------------------------------------------------------------
     def score_set(self, configs: Sequence[Mapping[str, float]]) -> SetScore:

@@ -73,6 +73,14 @@ class SearchSettings:
         raise InvalidInputError("--budget", budget, choices=("quick", "paper"))
 
 
+def cma_bounds(lower: FloatArray, upper: FloatArray) -> list[list[float]]:
+    """pycma's ``bounds`` option; a variable fixed by its bounds gets a 2e-9 window,
+    as pycma needs lower < upper."""
+    fixed = upper - lower <= 0
+    return [np.where(fixed, lower - 1e-9, lower).tolist(),
+            np.where(fixed, upper + 1e-9, upper).tolist()]
+
+
 CONVERGED = {"tolfun", "tolfunhist", "tolx", "tolstagnation", "conditioncov", "ftarget"}
 
 
@@ -174,7 +182,8 @@ class TocSearch:
             out.append(x0)
         return out
 
-    def _stds(self, n_configs: int) -> FloatArray:
+    def stds(self, n_configs: int) -> FloatArray:
+        """CMA-ES's per-variable standard deviations of ``n_configs`` configurations."""
         r = self.upper - self.lower
         s = r / 8.0
         s[self.names.index("base_y")] = r[self.names.index("base_y")] / 16.0
@@ -192,7 +201,6 @@ class TocSearch:
         n_configs = len(x0) // len(self.names)
         lower = np.tile(self.lower, n_configs)
         upper = np.tile(self.upper, n_configs)
-        fixed = upper - lower <= 0
         best: tuple[float, FloatArray, SetScore] | None = None
         iterations = 0
         stop: dict[str, object] = {}
@@ -212,11 +220,8 @@ class TocSearch:
                     "tolstagnation": self.settings.tolstagnation,
                     "maxstd": self.settings.maxstd,
                     "CMA_cmean": self.settings.cmean,
-                    "CMA_stds": self._stds(n_configs).tolist(),
-                    "bounds": [
-                        np.where(fixed, lower - 1e-9, lower).tolist(),
-                        np.where(fixed, upper + 1e-9, upper).tolist(),
-                    ],
+                    "CMA_stds": self.stds(n_configs).tolist(),
+                    "bounds": cma_bounds(lower, upper),
                     "seed": seed + attempt,
                     "ftarget": -np.inf if self.settings.target is None else -self.settings.target,
                 "verbose": -9,
