@@ -69,3 +69,15 @@ class MissingDependencyError(TaskcentricError, ImportError):
 
     def __init__(self, module: str, extra: str) -> None:
         super().__init__(f"{module} is needed for this feature: pip install 'taskcentric[{extra}]'")
+
+
+class OutputError(TaskcentricError, OSError):
+    """A result cannot be written: the path, and why (no folder, no permission, disk full)."""
+
+    def __init__(self, path: str, problem: str) -> None:
+        self.path = path
+        self.problem = problem
+        TaskcentricError.__init__(self, f"cannot write {path}: {problem}")
+
+    def __str__(self) -> str:
+        return self.args[0]

@@ -130,7 +130,7 @@ def test_user_task_file_errors(tmp_path):
         "pos": ("goals:\n- {frame: head, position: [0, 0]}\n", r"goals\[0\]\.position.*3 numbers"),
         "quat": (
             "goals:\n- {frame: head, position: [0, 0, 0], quaternion_xyzw: [0, 0, 0, 0]}\n",
-            "unit quaternion",
+            "non-zero norm",
         ),
         "arm": ("arm: middle\ngoals:\n- {frame: head, position: [0, 0, 0]}\n", "left, right"),
         "conv": (
@@ -140,7 +140,7 @@ def test_user_task_file_errors(tmp_path):
         "bounds": (
             "goals:\n- {frame: head, position: [0, 0, 0]}\nconstraints:\n"
             "  bed/head_rest: {bounds_deg: [70, 20]}\n",
-            "lower bound",
+            "lo <= hi",
         ),
     }
     for key, (body, pattern) in cases.items():

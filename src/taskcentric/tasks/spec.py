@@ -46,13 +46,13 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
-from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
+from taskcentric.errors import UnknownNameError
+from taskcentric.fileio import load_yaml, read_yaml
+from taskcentric.schemas.common import validate
+from taskcentric.schemas.task import CONVENTIONS, TaskFile
 from taskcentric.spatial import make_transform, matrix_to_quat_xyzw, quat_xyzw_to_matrix, rot_z
-
-CONVENTIONS = ("taskcentric", "original_journal", "original_mannequin")
 
 # Columns are the frame's x, y, z axes in the world for a person lying supine on a
 # flat bed (head toward -x, face up +z, left side +y).
@@ -152,125 +152,57 @@ def load_task(name_or_path: str) -> TaskSpec:
     return _load_task_cached(str(name_or_path))
 
 
-def _num_list(v: object, n: int, where: str, path: str) -> tuple[float, ...]:
-    if not isinstance(v, (list, tuple)) or len(v) != n:
-        raise InvalidInputError(where, v, f"a list of {n} numbers", source=path)
-    try:
-        out = tuple(float(x) for x in v)
-    except (TypeError, ValueError):
-        raise InvalidInputError(where, v, f"a list of {n} numbers", source=path) from None
-    if not all(np.isfinite(out)):
-        raise InvalidInputError(where, v, "finite numbers", source=path)
-    return out
-
-
 @cache
 def _load_task_cached(name_or_path: str) -> TaskSpec:
     if name_or_path.endswith((".yaml", ".yml")) or "/" in name_or_path:
         path = Path(name_or_path)
-        if not path.is_file():
-            raise ModelFileError(name_or_path, "no such task file")
-        text = path.read_text()
         src = str(path)
+        d = read_yaml(path, kind="task file")
     else:
         if name_or_path not in list_tasks():
             raise UnknownNameError("task", name_or_path, list_tasks())
-        text = (_tasks_dir() / f"{name_or_path}.yaml").read_text()
         src = f"<built-in task {name_or_path}>"
-    try:
-        d = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ModelFileError(src, f"not valid YAML: {e}") from None
+        d = load_yaml((_tasks_dir() / f"{name_or_path}.yaml").read_text(), src)
     return parse_task(d, src)
 
 
 def parse_task(d: object, src: str = "<task>") -> TaskSpec:
-    """Validate a task mapping (as read from YAML) into a :class:`TaskSpec`."""
-    from taskcentric.models.human import FRAMES
+    """Validate a task mapping (as read from YAML) into a :class:`TaskSpec`.
 
-    if not isinstance(d, dict):
-        raise ModelFileError(src, "a task file must be a mapping with 'name' and 'goals'")
-    for key in ("name", "goals"):
-        if key not in d:
-            raise InvalidInputError(key, None, "a value (the field is missing)", source=src)
-    arm = d.get("arm", "left")
-    if arm not in ("left", "right"):
-        raise InvalidInputError("arm", arm, source=src, choices=("left", "right"))
-    goals_d = d["goals"]
-    if not isinstance(goals_d, list) or not goals_d:
-        raise InvalidInputError("goals", goals_d, "a non-empty list of goals", source=src)
+    Raises:
+        InvalidInputError: the first problem, naming ``src``, the field path
+            (``goals[3].quaternion_xyzw``), the value and what would be valid.
+    """
+    f = validate(TaskFile, d, src)
     goals = []
-    for i, gd in enumerate(goals_d):
-        where = f"goals[{i}]"
-        if not isinstance(gd, dict):
-            raise InvalidInputError(
-                where, gd, "a mapping with frame, position, quaternion_xyzw", source=src
-            )
-        frame = gd.get("frame")
-        if frame not in FRAMES:
-            raise InvalidInputError(f"{where}.frame", frame, source=src, choices=FRAMES)
-        pos = np.array(_num_list(gd.get("position"), 3, f"{where}.position", src))
-        quat = np.array(
-            _num_list(gd.get("quaternion_xyzw", [0, 0, 0, 1]), 4, f"{where}.quaternion_xyzw", src)
-        )
-        norm = np.linalg.norm(quat)
-        if not 0.9 < norm < 1.1:
-            raise InvalidInputError(
-                f"{where}.quaternion_xyzw",
-                gd.get("quaternion_xyzw"),
-                "a unit quaternion (x, y, z, w)",
-                source=src,
-            )
-        conv = gd.get("convention", "taskcentric")
-        if conv not in CONVENTIONS:
-            raise InvalidInputError(f"{where}.convention", conv, source=src, choices=CONVENTIONS)
-        R = ours_R_original(frame, conv)
-        pos = R @ pos
-        rot = R @ quat_xyzw_to_matrix(quat / norm)
+    for g in f.goals:
+        quat = np.array(g.quaternion_xyzw, dtype=float)
+        R = ours_R_original(g.frame, g.convention)
+        pos = R @ np.array(g.position, dtype=float)
+        rot = R @ quat_xyzw_to_matrix(quat / np.linalg.norm(quat))
         goals.append(
             TaskGoal(
-                frame,
+                g.frame,
                 tuple(float(x) for x in pos),
                 tuple(float(x) for x in matrix_to_quat_xyzw(rot)),
             )
         )
-    weights = d.get("weights")
-    if weights is None:
+    if f.weights is None:
         w = tuple(1.0 / len(goals) for _ in goals)
     else:
-        wl = _num_list(weights, len(goals), "weights", src)
-        if min(wl) < 0 or sum(wl) <= 0:
-            raise InvalidInputError(
-                "weights", weights, "non-negative numbers, not all zero", source=src
-            )
-        w = tuple(x / sum(wl) for x in wl)
+        total = float(sum(f.weights))
+        w = tuple(float(x) / total for x in f.weights)
     constraints: dict[str, dict[str, tuple[float, float]]] = {}
-    for pname, cd in (d.get("constraints") or {}).items():
-        if not isinstance(cd, dict) or not ({"bounds", "bounds_deg"} & set(cd)):
-            raise InvalidInputError(
-                f"constraints.{pname}",
-                cd,
-                "a mapping with 'bounds' [lo, hi] or 'bounds_deg'",
-                source=src,
-            )
-        if "bounds_deg" in cd:
-            lo, hi = np.radians(
-                _num_list(cd["bounds_deg"], 2, f"constraints.{pname}.bounds_deg", src)
-            )
-        else:
-            lo, hi = _num_list(cd["bounds"], 2, f"constraints.{pname}.bounds", src)
-        if lo > hi:
-            raise InvalidInputError(
-                f"constraints.{pname}", cd, "lower bound <= upper bound", source=src
-            )
-        constraints[str(pname)] = {"bounds": (float(lo), float(hi))}
+    for pname, c in f.constraints.items():
+        lo, hi = np.radians(c.bounds_deg) if c.bounds is None else c.bounds
+        constraints[pname] = {"bounds": (float(lo), float(hi))}
     return TaskSpec(
-        name=str(d["name"]),
-        title=str(d.get("title", d["name"])),
+        name=f.name,
+        title=f.title or f.name,
         goals=tuple(goals),
         weights=w,
-        arm=arm,
-        description=str(d.get("description", "")),
+        arm=f.arm,
+        description=f.description,
         constraints=constraints,
-        source=str(d.get("source", src)),
+        source=f.source or src,
     )
