@@ -220,7 +220,8 @@ def _expected(err: dict, model: type[BaseModel]) -> str:
         if parent is None:
             return "no such field"
         names = list(parent.model_fields)
-        return "no such field; " + expected_name(str(loc[-1]), names, "valid fields:").replace("valid fields: one of:", "valid fields:")
+        text = expected_name(str(loc[-1]), names, "valid fields:")
+        return "no such field; " + text.replace("valid fields: one of:", "valid fields:")
     if kind in ("float_type", "float_parsing", "int_from_float"):
         return "a number"
     if kind in ("int_type", "int_parsing"):
