@@ -185,14 +185,14 @@ def test_good_custom_file_loads(tmp_path):
         (
             "{type: wall,",
             "{type: sofa,",
-            UnknownNameError,
+            InvalidInputError,
             r"room\.yaml: objects\[1\]\.type = 'sofa' .*one of: bed, laptop, nightstand, "
             r"overbed_table, wall, wheelchair",
         ),
         (
             "role: controllable",
             "role: adjustable",
-            UnknownNameError,
+            InvalidInputError,
             r"room\.yaml: parameters\.bed/height\.role = 'adjustable' .*one of: controllable, "
             r"fixed, free, uncontrollable",
         ),
@@ -222,15 +222,15 @@ def test_good_custom_file_loads(tmp_path):
         ),
         (
             "torso: [0.0, 0.3]",
-            "torso_deg: [0.0, 0.3], torso: [0, 1]",
+            "theta: [0.0, 0.3], torso: [0, 1]",
             InvalidInputError,
-            r"room\.yaml: robot\.bounds\.torso_deg .*only one of torso, torso_deg",
+            r"room\.yaml: robot\.bounds .*only one of 'theta' and 'theta_deg'",
         ),
         (
             "theta_deg: [-360, 360], ",
             "",
             InvalidInputError,
-            r"room\.yaml: robot\.bounds\.theta = <missing>",
+            r"room\.yaml: robot\.bounds = .*missing: theta",
         ),
         (
             "support: bed",
@@ -253,14 +253,14 @@ def test_good_custom_file_loads(tmp_path):
         (
             "{type: bed, name: bed}",
             "{type: bed, name: bed, spec: {head_rest_lenght: 1}}",
-            UnknownNameError,
-            r"objects\[0\]\.spec key = 'head_rest_lenght' .*head_rest_length",
+            InvalidInputError,
+            r"objects\[0\]\.spec\.head_rest_lenght is not a field.*'head_rest_length'",
         ),
         (
             "pose: {x: -0.09}",
             "pose: {x: far}",
             InvalidInputError,
-            r"objects\[1\]\.pose\.x = 'far' .*finite number",
+            r"objects\[1\]\.pose\.x = 'far' .*a number",
         ),
     ],
 )
@@ -278,19 +278,20 @@ def test_default_outside_bounds_in_degrees_is_reported_in_degrees(tmp_path):
         "default_deg: 80}\n",
     )
     with pytest.raises(
-        InvalidInputError, match=r"parameters\.bed/head_rest\.default = 80\.0 .*\[0, 75\]"
+        InvalidInputError, match=r"parameters\.bed/head_rest\.default_deg = 80\.0 .*\[0, 75\]"
     ):
         load_room(_write(tmp_path, text))
 
 
 def test_free_and_uncontrollable_need_their_numbers(tmp_path):
     text = GOOD.replace("parameters:\n", "parameters:\n  person/neck_rotation: {role: free}\n")
-    with pytest.raises(InvalidInputError, match=r"person/neck_rotation\.values = <missing>"):
+    with pytest.raises(InvalidInputError,
+                       match=r"person/neck_rotation = .*'values' or 'values_deg'"):
         load_room(_write(tmp_path, text))
     text = GOOD.replace(
         "parameters:\n", "parameters:\n  person/offset_x: {role: uncontrollable, sigma: -1}\n"
     )
-    with pytest.raises(InvalidInputError, match=r"person/offset_x\.sigma = -1\.0 .*>= 0"):
+    with pytest.raises(InvalidInputError, match=r"person/offset_x\.sigma = -1 .*>= 0"):
         load_room(_write(tmp_path, text))
 
 

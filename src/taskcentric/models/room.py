@@ -51,16 +51,17 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 import mujoco
-import yaml
 
-from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
+from taskcentric.errors import InvalidInputError, UnknownNameError
+from taskcentric.fileio import read_yaml
 from taskcentric.models import furniture as fu
+from taskcentric.schemas.common import validate
 
 Role = Literal["fixed", "controllable", "uncontrollable", "free"]
 ROLES: tuple[str, ...] = ("fixed", "controllable", "uncontrollable", "free")
@@ -180,14 +181,6 @@ class Room:
 # loading
 
 
-class _Missing:
-    def __repr__(self) -> str:
-        return "<missing>"
-
-
-_MISSING = _Missing()
-
-
 def list_rooms() -> list[str]:
     """Names of the built-in rooms."""
     return sorted(p.stem for p in ROOMS_DIR.glob("*.yaml"))
@@ -201,241 +194,132 @@ def load_room(name_or_path: str | os.PathLike[str]) -> Room:
         path = ROOMS_DIR / f"{text}.yaml"
     elif not path.suffix and os.sep not in text and not path.exists():
         raise UnknownNameError("room", text, list_rooms())
-    if not path.is_file():
-        raise ModelFileError(str(path), "no such room file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ModelFileError(str(path), f"not valid YAML: {exc}") from exc
-    return room_from_dict(data, source=str(path))
+    return room_from_dict(read_yaml(path, kind="room file"), source=str(path))
 
 
 def room_from_dict(data: object, *, source: str = "<dict>") -> Room:
-    """Validate a parsed room file (see the module docstring) into a :class:`Room`."""
-    r = _Reader(source)
-    top = r.mapping(data, "", {"name", "description", "objects", "person", "parameters", "robot"})
-    name = r.string(r.get(top, "name", ""), "name")
-    description = str(top.get("description", ""))
-    objects = r.objects(r.get(top, "objects", ""))
-    person = r.mapping(r.get(top, "person", ""), "person", {"support"})
-    support = r.string(r.get(person, "support", "person"), "person.support")
+    """Validate a parsed room file (see the module docstring) into a :class:`Room`.
+
+    The schema (:class:`taskcentric.schemas.room.RoomFile`) checks every field's
+    type, unit and range; this function checks what spans fields (names that
+    exist, bounds within joint ranges, defaults within bounds).
+    """
+    from taskcentric.schemas.room import RoomFile
+
+    f = validate(RoomFile, data, source)
+    b = _Builder(source)
+    objects = b.objects(f.objects)
     candidates = [o.name for o in objects if o.type in SUPPORT_TYPES]
-    if support not in candidates:
-        raise UnknownNameError("person.support", support, candidates, source=source)
-    support_type = next(o.type for o in objects if o.name == support)
-    parameters = r.parameters(top.get("parameters", {}) or {}, objects)
-    robot = r.robot(r.get(top, "robot", ""))
-    return Room(name, description, tuple(objects), support_type, support, parameters, robot, source)
+    if f.person.support not in candidates:
+        raise UnknownNameError("person.support", f.person.support, candidates, source=source)
+    support_type = next(o.type for o in objects if o.name == f.person.support)
+    parameters = b.parameters(f.parameters or {}, objects)
+    robot = b.robot(f.robot)
+    return Room(f.name, f.description, tuple(objects), support_type, f.person.support,
+                parameters, robot, source)
 
 
-class _Reader:
-    """Field-by-field validation that names the file and field path in every error."""
+class _Builder:
+    """Checks across fields of a validated room file; every error names the field path."""
 
     def __init__(self, source: str) -> None:
         self.source = source
 
-    # --- primitives -----------------------------------------------------
     def fail(self, field: str, value: object, expected: str) -> InvalidInputError:
-        return InvalidInputError(field or "<top level>", value, expected, source=self.source)
+        return InvalidInputError(field, value, expected, source=self.source)
 
-    def get(self, m: Mapping[str, Any], key: str, path: str) -> Any:
-        if key not in m:
-            field = f"{path}.{key}" if path else key
-            raise self.fail(field, _MISSING, "a value (required field)")
-        return m[key]
-
-    def mapping(self, value: object, path: str, allowed: set[str] | None = None) -> dict:
-        if not isinstance(value, Mapping):
-            raise self.fail(path, value, "a mapping")
-        if allowed is not None:
-            for key in value:
-                if key not in allowed:
-                    raise UnknownNameError(
-                        f"{path} key" if path else "key", str(key), allowed, source=self.source
-                    )
-        return dict(value)
-
-    def string(self, value: object, path: str) -> str:
-        if not isinstance(value, str) or not value:
-            raise self.fail(path, value, "a non-empty string")
-        return value
-
-    def number(self, value: object, path: str) -> float:
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | float)
-            or not math.isfinite(value)
-        ):
-            raise self.fail(path, value, "a finite number")
-        return float(value)
-
-    def pair(self, value: object, path: str) -> tuple[float, float]:
-        if not isinstance(value, list | tuple) or len(value) != 2:
-            raise self.fail(path, value, "a list [lo, hi]")
-        lo, hi = (self.number(v, path) for v in value)
-        if lo > hi:
-            raise self.fail(path, list(value), "[lo, hi] with lo <= hi")
-        return lo, hi
-
-    def unit_value(
-        self, m: Mapping[str, Any], key: str, path: str, kind: str, required: bool = False
-    ) -> tuple[Any, bool]:
-        """Read ``key`` or ``key_deg`` (converted to rad); returns (value or None, was_deg)."""
-        plain, deg = key in m, f"{key}_deg" in m
-        if plain and deg:
-            raise self.fail(f"{path}.{key}_deg", m[f"{key}_deg"], f"only one of {key}, {key}_deg")
-        if not plain and not deg:
-            if required:
-                raise self.fail(f"{path}.{key}", _MISSING, f"a value ({key} or {key}_deg)")
-            return None, False
-        field = f"{path}.{key}_deg" if deg else f"{path}.{key}"
-        raw = m[f"{key}_deg"] if deg else m[key]
-        scale = math.pi / 180.0 if deg else 1.0
-        if kind == "number":
-            return self.number(raw, field) * scale, deg
-        if kind == "pair":
-            lo, hi = self.pair(raw, field)
-            return (lo * scale, hi * scale), deg
-        if not isinstance(raw, list | tuple) or not raw:
-            raise self.fail(field, raw, "a non-empty list of numbers")
-        return tuple(self.number(v, field) * scale for v in raw), deg
-
-    # --- sections -------------------------------------------------------
-    def placement(self, value: object, path: str) -> fu.Placement:
-        m = self.mapping(value, path, {"x", "y", "z", "yaw", "yaw_deg"})
-        yaw, _ = self.unit_value(m, "yaw", path, "number")
-        return fu.Placement(
-            x=self.number(m.get("x", 0.0), f"{path}.x"),
-            y=self.number(m.get("y", 0.0), f"{path}.y"),
-            z=self.number(m.get("z", 0.0), f"{path}.z"),
-            yaw=yaw or 0.0,
-        )
-
-    def spec(self, spec_type: type, value: object, path: str) -> Any:
-        m = self.mapping(value, path, set(fu.spec_fields(spec_type)))
-        defaults = spec_type()
-        changes: dict[str, Any] = {}
-        for key, raw in m.items():
-            current = getattr(defaults, key)
-            if isinstance(current, tuple):
-                changes[key] = self.pair(raw, f"{path}.{key}")
-            else:
-                changes[key] = self.number(raw, f"{path}.{key}")
-        return dataclasses.replace(defaults, **changes)
-
-    def objects(self, value: object) -> list[RoomObject]:
-        if not isinstance(value, list) or not value:
-            raise self.fail("objects", value, "a non-empty list of objects")
+    def objects(self, entries: list[Any]) -> list[RoomObject]:
         out: list[RoomObject] = []
-        for i, item in enumerate(value):
+        for i, e in enumerate(entries):
             path = f"objects[{i}]"
-            m = self.mapping(item, path, {"type", "name", "pose", "spec", "placed_on"})
-            kind = self.get(m, "type", path)
-            if kind not in OBJECT_TYPES:
-                raise UnknownNameError(f"{path}.type", str(kind), OBJECT_TYPES, source=self.source)
-            name = self.string(m.get("name", kind), f"{path}.name")
+            name = e.name or e.type
             if "/" in name:
                 raise self.fail(f"{path}.name", name, "a name without '/'")
             if name in {o.name for o in out} or name == "person":
-                raise self.fail(f"{path}.name", name, "a name not used by another object")
-            on = m.get("placed_on")
-            if on is not None:
+                raise self.fail(f"{path}.name", name, "a name not used by another object "
+                                "(nor 'person')")
+            if e.placed_on is not None:
                 tops = [o.name for o in out if OBJECT_TYPES[o.type].has_top]
-                if on not in tops:
-                    raise UnknownNameError(f"{path}.placed_on", str(on), tops, source=self.source)
-            out.append(
-                RoomObject(
-                    type=kind,
-                    name=name,
-                    placement=self.placement(m.get("pose", {}) or {}, f"{path}.pose"),
-                    spec=self.spec(
-                        OBJECT_TYPES[kind].spec_type, m.get("spec", {}) or {}, f"{path}.spec"
-                    ),
-                    placed_on=on,
-                )
+                if e.placed_on not in tops:
+                    raise UnknownNameError(f"{path}.placed_on", e.placed_on, tops,
+                                           source=self.source)
+            pose = e.pose
+            yaw = pose.unit("yaw")[0] if pose is not None else None
+            placement = fu.Placement(
+                x=pose.x if pose else 0.0, y=pose.y if pose else 0.0, z=pose.z if pose else 0.0,
+                yaw=yaw or 0.0,
             )
+            spec = self.spec(OBJECT_TYPES[e.type].spec_type, e.spec, f"{path}.spec")
+            out.append(RoomObject(type=e.type, name=name, placement=placement, spec=spec,
+                                  placed_on=e.placed_on))
         return out
 
-    def parameters(self, value: object, objects: list[RoomObject]) -> dict[str, ParameterSpec]:
-        m = self.mapping(value, "parameters")
+    def spec(self, spec_type: type, overrides: Any, path: str) -> Any:
+        changes = {} if overrides is None else overrides.model_dump(exclude_none=True)
+        changes = {k: tuple(v) if isinstance(v, list) else v for k, v in changes.items()}
+        spec = dataclasses.replace(spec_type(), **changes)
+        for field in fu.spec_fields(spec_type):  # an x_min must stay below its x_max
+            if field.endswith("_min") and hasattr(spec, field[:-4] + "_max"):
+                lo, hi = getattr(spec, field), getattr(spec, field[:-4] + "_max")
+                if not lo < hi:
+                    key = field if field in changes else field[:-4] + "_max"
+                    raise self.fail(f"{path}.{key}", changes.get(key),
+                                    f"{field} < {field[:-4]}_max (now {lo:g} >= {hi:g})")
+        return spec
+
+    def parameters(self, entries: Mapping[str, Any], objects: list[RoomObject]
+                   ) -> dict[str, ParameterSpec]:
         joints = {f"{o.name}/{j}": (o, j) for o in objects for j in OBJECT_TYPES[o.type].joints}
         out: dict[str, ParameterSpec] = {}
-        for name, entry in m.items():
+        for name, entry in entries.items():
             path = f"parameters.{name}"
-            if not (isinstance(name, str) and (name in joints or name.startswith("person/"))):
-                raise UnknownNameError(
-                    "parameters", str(name), [*joints, "person/<dof>"], source=self.source
-                )
-            p = self.parameter(str(name), entry, path)
+            if name not in joints and not name.startswith("person/"):
+                raise UnknownNameError("parameters", name, [*joints, "person/<dof>"],
+                                       source=self.source)
+            p = self.parameter(name, entry, path)
             if name in joints:
                 obj, joint = joints[name]
                 lo, hi = obj.spec.joint_ranges()[joint]
                 if p.bounds[0] < lo - 1e-9 or p.bounds[1] > hi + 1e-9:
-                    raise self.fail(
-                        f"{path}.bounds",
-                        list(p.bounds),
-                        f"bounds within the joint range [{lo:g}, {hi:g}] (m or rad)",
-                    )
-            out[str(name)] = p
+                    raise self.fail(f"{path}.bounds", list(p.bounds),
+                                    f"bounds within the joint range [{lo:g}, {hi:g}] (m or rad)")
+            out[name] = p
         for name in joints:  # joints the file does not mention are fixed at 0
             out.setdefault(name, ParameterSpec(name, "fixed", (0.0, 0.0), 0.0))
         return out
 
-    def parameter(self, name: str, entry: object, path: str) -> ParameterSpec:
-        common = {"role"}
-        allowed = {
-            "fixed": {"value"},
-            "controllable": {"bounds", "default"},
-            "uncontrollable": {"sigma", "bounds"},
-            "free": {"values", "default"},
-        }
-        m = self.mapping(entry, path)
-        role = self.get(m, "role", path)
-        if role not in ROLES:
-            raise UnknownNameError(f"{path}.role", str(role), ROLES, source=self.source)
-        keys = common | {k for a in allowed[role] for k in (a, f"{a}_deg")}
-        for key in m:
-            if key not in keys:
-                raise UnknownNameError(f"{path} key", str(key), keys, source=self.source)
-        if role == "fixed":
-            value, deg = self.unit_value(m, "value", path, "number", required=True)
+    def parameter(self, name: str, m: Any, path: str) -> ParameterSpec:
+        if m.role == "fixed":
+            value, deg = m.unit("value")
             return ParameterSpec(name, "fixed", (value, value), value, angular=deg)
-        if role == "controllable":
-            bounds, deg = self.unit_value(m, "bounds", path, "pair", required=True)
-            default, _ = self.unit_value(m, "default", path, "number")
+        if m.role == "controllable":
+            bounds, deg = m.unit("bounds")
+            default, ddeg = m.unit("default")
             default = (bounds[0] + bounds[1]) / 2 if default is None else default
-            self.within(default, bounds, f"{path}.default", deg)
-            return ParameterSpec(name, "controllable", bounds, default, angular=deg)
-        if role == "uncontrollable":
-            sigma, deg = self.unit_value(m, "sigma", path, "number", required=True)
-            if sigma < 0:
-                raise self.fail(f"{path}.sigma", sigma, "a standard deviation >= 0")
-            bounds, bdeg = self.unit_value(m, "bounds", path, "pair")
+            self.within(default, bounds, f"{path}.default{'_deg' if ddeg else ''}", deg)
+            return ParameterSpec(name, "controllable", tuple(bounds), default, angular=deg)
+        if m.role == "uncontrollable":
+            sigma, deg = m.unit("sigma")
+            bounds, bdeg = m.unit("bounds")
             if bounds is None:
                 bounds = (-3.0 * sigma, 3.0 * sigma)
             else:
-                self.within(0.0, bounds, f"{path}.bounds", bdeg, what="bounds containing 0")
-            return ParameterSpec(
-                name, "uncontrollable", bounds, 0.0, sigma=sigma, angular=deg or bdeg
-            )
-        values, deg = self.unit_value(m, "values", path, "list", required=True)
-        default, _ = self.unit_value(m, "default", path, "number")
+                self.within(0.0, bounds, f"{path}.bounds{'_deg' if bdeg else ''}", bdeg,
+                            what="bounds containing 0")
+            return ParameterSpec(name, "uncontrollable", tuple(bounds), 0.0, sigma=sigma,
+                                 angular=deg or bdeg)
+        values, deg = m.unit("values")
+        default, ddeg = m.unit("default")
         if default is None:
             default = min(values, key=abs)
         elif not any(abs(default - v) < 1e-12 for v in values):
-            raise self.fail(f"{path}.default", default, "one of the values")
-        return ParameterSpec(
-            name, "free", (min(values), max(values)), default, values=tuple(values), angular=deg
-        )
+            raise self.fail(f"{path}.default{'_deg' if ddeg else ''}",
+                            m.default_deg if ddeg else m.default, "one of the values")
+        return ParameterSpec(name, "free", (min(values), max(values)), default,
+                             values=tuple(values), angular=deg)
 
-    def within(
-        self,
-        value: float,
-        bounds: tuple[float, float],
-        field: str,
-        deg: bool,
-        what: str | None = None,
-    ) -> None:
+    def within(self, value: float, bounds: Sequence[float], field: str, deg: bool,
+               what: str | None = None) -> None:
         if bounds[0] - 1e-12 <= value <= bounds[1] + 1e-12:
             return
         k = 180.0 / math.pi if deg else 1.0
@@ -443,37 +327,21 @@ class _Reader:
         lo, hi = bounds[0] * k, bounds[1] * k
         raise self.fail(field, shown, what or f"a value within bounds [{lo:g}, {hi:g}]")
 
-    def robot(self, value: object) -> RobotSetup:
-        m = self.mapping(value, "robot", {"bounds", "initial", "error"})
-        bm = self.mapping(
-            self.get(m, "bounds", "robot"),
-            "robot.bounds",
-            {k for d in ROBOT_DOFS for k in (d, f"{d}_deg")},
-        )
-        bounds = {
-            d: self.unit_value(bm, d, "robot.bounds", "pair", required=True)[0] for d in ROBOT_DOFS
-        }
+    def robot(self, m: Any) -> RobotSetup:
+        bounds = {d: tuple(m.bounds.unit(d)[0]) for d in ROBOT_DOFS}
         initial = []
-        for i, item in enumerate(m.get("initial", [{}]) or [{}]):
+        for i, start in enumerate(m.initial or [None]):
             path = f"robot.initial[{i}]"
-            im = self.mapping(item, path, {k for d in ROBOT_DOFS for k in (d, f"{d}_deg")})
             config = {}
             for d in ROBOT_DOFS:
-                v, deg = self.unit_value(im, d, path, "number")
+                v, deg = start.unit(d) if start is not None else (None, False)
                 v = sum(bounds[d]) / 2 if v is None else v
                 self.within(v, bounds[d], f"{path}.{d}_deg" if deg else f"{path}.{d}", deg)
                 config[d] = v
             initial.append(config)
-        em = self.mapping(
-            m.get("error", {}) or {},
-            "robot.error",
-            {k for d in ("x", "y", "theta") for k in (d, f"{d}_deg")},
-        )
         error = {}
         for d in ("x", "y", "theta"):
-            v, _ = self.unit_value(em, d, "robot.error", "number")
-            if v is not None and v < 0:
-                raise self.fail(f"robot.error.{d}", v, "a standard deviation >= 0")
+            v = m.error.unit(d)[0] if m.error is not None else None
             error[d] = v or 0.0
         return RobotSetup(bounds, tuple(initial), error)
 

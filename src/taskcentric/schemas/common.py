@@ -144,6 +144,10 @@ class FileModel(BaseModel):
 
 M = TypeVar("M", bound=BaseModel)
 
+UNION_TAGS: set[str] = set()
+"""Tags of the discriminated unions (room object types, parameter roles, shape types):
+pydantic puts the tag into an error's location; field paths leave it out."""
+
 
 # ---------------------------------------------------------------------------- errors
 
@@ -169,7 +173,7 @@ def field_path(loc: Iterable[int | str]) -> str:
     """``('goals', 3, 'quaternion_xyzw')`` -> ``goals[3].quaternion_xyzw``."""
     out = ""
     for part in loc:
-        if part == "[key]":  # pydantic's marker of a mapping key that failed
+        if part == "[key]" or part in UNION_TAGS:  # pydantic's markers, not fields
             continue
         if isinstance(part, int):
             out += f"[{part}]"
@@ -197,6 +201,12 @@ def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:
     current: list[type[BaseModel]] = [model]
     for part in loc:
         if isinstance(part, int):
+            continue
+        if part in UNION_TAGS and len(current) > 1:  # the member of a union the tag names
+            tagged = [m for m in current
+                      if any(typing.get_args(f.annotation) == (part,)
+                             for f in m.model_fields.values())]
+            current = tagged or current
             continue
         nxt: list[type[BaseModel]] = []
         for m in current:
@@ -244,6 +254,11 @@ def _expected(err: dict, model: type[BaseModel]) -> str:
         return f"a number < {ctx.get('lt')}"
     if kind == "less_than_equal":
         return f"a number <= {ctx.get('le')}"
+    if kind == "string_too_short":
+        return "non-empty text" if ctx.get("min_length") == 1 else (
+            f"text of at least {ctx.get('min_length')} characters")
+    if kind == "string_too_long":
+        return f"text of at most {ctx.get('max_length')} characters"
     if kind in ("too_short", "too_long"):
         lo, hi = ctx.get("min_length"), ctx.get("max_length")
         field = ctx.get("field_type", "List").lower()
@@ -255,6 +270,9 @@ def _expected(err: dict, model: type[BaseModel]) -> str:
         if lo is not None and lo == hi:
             return f"a list of exactly {lo} items"
         return f"a list of at {'least' if kind == 'too_short' else 'most'} {n} items"
+    if kind == "union_tag_invalid":
+        tags = [t.strip().strip("'") for t in str(ctx.get("expected_tags", "")).split(",")]
+        return expected_name(ctx.get("tag"), [t for t in tags if t])
     if kind == "literal_error":
         expected = str(ctx.get("expected", ""))
         choices = [c.strip().strip("'") for c in expected.replace(" or ", ",").split(",")]
@@ -269,8 +287,20 @@ def validation_error(exc: ValidationError, source: str, model: type[BaseModel],
                      prefix: str = "") -> InvalidInputError:
     """The first problem of ``exc`` as one line: file, field path, value, what is valid."""
     errors = exc.errors(include_url=False)
+    # a misspelt key shows up twice: as an unknown field and as a missing one; the
+    # unknown field (with its closest valid name) is the one to report
+    errors.sort(key=lambda e: e["type"] != "extra_forbidden")
     err = errors[0]
     loc = tuple(err["loc"])
+    if err["type"] == "union_tag_not_found":  # the key that says which kind is missing
+        err = {**err, "type": "missing",
+               "loc": (*loc, str((err.get("ctx") or {}).get("discriminator", "type")).strip("'"))}
+        loc = tuple(err["loc"])
+    elif err["type"] == "union_tag_invalid":  # name the key and its value, not the mapping
+        ctx = err.get("ctx") or {}
+        err = {**err, "input": ctx.get("tag"),
+               "loc": (*loc, str(ctx.get("discriminator", "type")).strip("'"))}
+        loc = tuple(err["loc"])
     value = "<missing>" if err["type"] == "missing" else err.get("input")
     if err["type"] == "extra_forbidden" or (loc and loc[-1] == "[key]"):
         value = loc[-2 if loc[-1] == "[key]" else -1] if loc else value
