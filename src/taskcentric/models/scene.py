@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from taskcentric.errors import InvalidInputError, UnknownNameError
+from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
 from taskcentric.models import human
 from taskcentric.models import room as room_mod
 from taskcentric.models.furniture import RAY_COLLISION_GROUP
@@ -153,7 +153,14 @@ class Scene:
                 ex.bodyname1 = f"{ROBOT_PREFIX}torso_lift_link"
                 ex.bodyname2 = link_body_name(joint.name)
         self.spec = spec
-        self.model = spec.compile()
+        try:
+            self.model = spec.compile()
+        except ValueError as e:  # MuJoCo refuses the model the files describe
+            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise ModelFileError(
+                f"{self.room.source} + {self.robot.source}",
+                f"MuJoCo cannot build this room, person and robot together: {first}",
+            ) from None
         self.data = mujoco.MjData(self.model)
         self._classify_geoms(vision_rays_block)
         self._qadr = {
@@ -184,6 +191,11 @@ class Scene:
             lo, hi = rb[key]
             if name == "torso":
                 lo, hi = max(lo, torso_soft[0]), min(hi, torso_soft[1])
+                if lo > hi:
+                    raise InvalidInputError(
+                        "robot.bounds.torso", list(rb[key]),
+                        f"torso bounds overlapping the robot's torso range "
+                        f"[{torso_soft[0]:g}, {torso_soft[1]:g}] m", source=self.room.source)
             params[name] = Parameter(name, "controllable", (lo, hi), 0.5 * (lo + hi))
         for name, ps in self.room.parameters.items():
             params[name] = Parameter(
