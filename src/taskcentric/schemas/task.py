@@ -53,8 +53,8 @@ ConstraintName = Annotated[str, Strict(), AfterValidator(_constraint_name)]
 class Goal(FileModel):
     """One goal pose of the gripper tool frame, in a body frame of the person."""
 
-    frame: str = Field(description="the body frame the goal is given in (head, mouth, "
-                       "forearm_left, knee_right, ...)")
+    frame: str = Field(description="the body frame the goal is given in",
+                       json_schema_extra={"enum": list(body_frames())})
     position: vec(3, GoalCoordinate) = Field(description="[x, y, z] in that frame [m]")
     quaternion_xyzw: Quaternion = Field(
         default=[0.0, 0.0, 0.0, 1.0],
