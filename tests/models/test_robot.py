@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from taskcentric.errors import ModelFileError, UnknownNameError
+from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
 from taskcentric.models.robot import ArmKinematics, add_robot, arm_joint_names, load_robot
 
 
@@ -159,9 +159,12 @@ def test_robot_file_errors(tmp_path):
         load_robot("pr3")
     bad = tmp_path / "bot.yaml"
     bad.write_text(
-        "name: x\nbase: {}\ntorso: {joint: {name: t, origin: [0, 0], axis: [0,0,1]}}\narms: {}\n"
+        "name: x\nbase: {collision: [{type: sphere, radius: 0.3}]}\n"
+        "torso: {joint: {name: t, origin: [0, 0], axis: [0,0,1], hard: [0, 0.3]}}\narms: {}\n"
     )
-    with pytest.raises(ModelFileError, match=r"torso.joint.origin must have 3 numbers"):
+    with pytest.raises(InvalidInputError, match=r"torso\.joint\.origin = \[0, 0\].*a list of 3"):
         load_robot(str(bad))
+    with pytest.raises(ModelFileError, match="no such robot file"):
+        load_robot(str(tmp_path / "missing.yaml"))
     with pytest.raises(UnknownNameError, match="left"):
         load_robot("pr2").arm("middle")

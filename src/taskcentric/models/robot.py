@@ -17,11 +17,24 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 
-from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
+from taskcentric.errors import InvalidInputError, UnknownNameError
+from taskcentric.fileio import load_yaml, read_yaml
 from taskcentric.kinematics.base import Arm
+from taskcentric.schemas.common import validate
+from taskcentric.schemas.robot import (
+    BASE_LINK,
+    TORSO_LINK,
+    BoxFile,
+    CameraFile,
+    CapsuleFile,
+    PrismaticJointFile,
+    RevoluteJointFile,
+    RobotFile,
+    SphereFile,
+    shape_name_link,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -120,78 +133,46 @@ class RobotDesc:
 # Loading
 
 
-def _vec(v: object, n: int, where: str, path: str) -> tuple[float, ...]:
-    try:
-        out = tuple(float(x) for x in v)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        raise ModelFileError(path, f"{where} must be a list of {n} numbers, got {v!r}") from None
-    if len(out) != n:
-        raise ModelFileError(path, f"{where} must have {n} numbers, got {len(out)}")
-    return out
+def _vec(v: list[float]) -> tuple[float, ...]:
+    return tuple(float(x) for x in v)
 
 
-def _joint(d: dict, where: str, path: str, prismatic: bool = False) -> JointDesc:
-    for key in ("name", "origin", "axis"):
-        if key not in d:
-            raise ModelFileError(path, f"{where} is missing field '{key}'")
-    axis = np.array(_vec(d["axis"], 3, f"{where}.axis", path))
-    if np.linalg.norm(axis) < 1e-9:
-        raise ModelFileError(path, f"{where}.axis must be non-zero")
-    axis = tuple(float(a) for a in axis / np.linalg.norm(axis))
-    hard = d.get("hard")
-    soft = d.get("soft", hard)
-    hard_t = None if hard is None else _vec(hard, 2, f"{where}.hard", path)
-    soft_t = None if soft is None else _vec(soft, 2, f"{where}.soft", path)
-    for lim, nm in ((hard_t, "hard"), (soft_t, "soft")):
-        if lim is not None and lim[0] > lim[1]:
-            raise ModelFileError(path, f"{where}.{nm} lower {lim[0]} > upper {lim[1]}")
+def _joint(j: RevoluteJointFile | PrismaticJointFile, prismatic: bool = False) -> JointDesc:
+    axis = np.array(j.axis, dtype=float)
+    soft = j.soft_limits()
     return JointDesc(
-        name=str(d["name"]),
-        origin=_vec(d["origin"], 3, f"{where}.origin", path),
-        axis=axis,  # type: ignore[arg-type]
-        hard=hard_t,  # type: ignore[arg-type]
-        soft=soft_t,  # type: ignore[arg-type]
+        name=j.name,
+        origin=_vec(j.origin),  # type: ignore[arg-type]
+        axis=tuple(float(a) for a in axis / np.linalg.norm(axis)),  # type: ignore[arg-type]
+        hard=None if j.hard is None else _vec(j.hard),  # type: ignore[arg-type]
+        soft=None if soft is None else _vec(soft),  # type: ignore[arg-type]
         prismatic=prismatic,
     )
 
 
-_SHAPES = ("box", "capsule", "sphere")
-
-
-def _shape(d: dict, default_link: str, where: str, path: str) -> Shape:
-    kind = d.get("type")
-    if kind not in _SHAPES:
-        raise ModelFileError(path, f"{where}.type = {kind!r}; expected one of {', '.join(_SHAPES)}")
-    name = str(d.get("name", f"{default_link}_{kind}"))
-    link = str(d.get("link", default_link))
-    if kind == "box":
-        return Shape(
-            name,
-            link,
-            kind,
-            center=_vec(d["center"], 3, where + ".center", path),
-            size=_vec(d["size"], 3, where + ".size", path),
-        )
-    if kind == "sphere":
-        return Shape(
-            name,
-            link,
-            kind,
-            center=_vec(d.get("center", [0, 0, 0]), 3, where, path),
-            radius=float(d["radius"]),
-        )
-    return Shape(
-        name,
-        link,
-        kind,
-        start=_vec(d["from"], 3, where + ".from", path),
-        end=_vec(d["to"], 3, where + ".to", path),
-        radius=float(d["radius"]),
-    )
+def _shape(s: BoxFile | CapsuleFile | SphereFile, default_link: str) -> Shape:
+    name, link = shape_name_link(s, default_link)
+    if isinstance(s, BoxFile):
+        return Shape(name, link, s.type, center=_vec(s.center), size=_vec(s.size))  # type: ignore[arg-type]
+    if isinstance(s, SphereFile):
+        return Shape(name, link, s.type, center=_vec(s.center), radius=float(s.radius))  # type: ignore[arg-type]
+    return Shape(name, link, s.type, start=_vec(s.start), end=_vec(s.end),  # type: ignore[arg-type]
+                 radius=float(s.radius))
 
 
 def load_robot(name_or_path: str = "pr2") -> RobotDesc:
-    """Read a robot description: a built-in name (``pr2``) or a YAML file path."""
+    """Read a robot description: a built-in name (``pr2``) or a YAML file path.
+
+    The file is checked against :class:`taskcentric.schemas.robot.RobotFile` (types,
+    units and ranges, and the cross-field rules listed there); results are cached
+    per name or path.
+
+    Raises:
+        UnknownNameError: an unknown built-in name (the message lists the built-ins).
+        ModelFileError: a missing, unreadable or malformed (not YAML) file.
+        InvalidInputError: the first invalid field, naming the file, the field path
+            (``arms.left.joints[3].origin``), the value and what would be valid.
+    """
     return _load_robot_cached(str(name_or_path))
 
 
@@ -204,78 +185,44 @@ def builtin_robots() -> list[str]:
 def _load_robot_cached(name_or_path: str) -> RobotDesc:
     if name_or_path.endswith((".yaml", ".yml")) or "/" in name_or_path:
         path = Path(name_or_path)
-        if not path.is_file():
-            raise ModelFileError(name_or_path, "no such robot file")
-        text = path.read_text()
+        d = read_yaml(path, kind="robot file")
     else:
         if name_or_path not in builtin_robots():
             raise UnknownNameError("robot", name_or_path, builtin_robots())
         res = resources.files("taskcentric") / "data" / "robots" / f"{name_or_path}.yaml"
-        text = res.read_text()
         path = Path(str(res))
-    p = str(path)
-    try:
-        d = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ModelFileError(p, f"not valid YAML: {e}") from None
-    if not isinstance(d, dict):
-        raise ModelFileError(p, "a robot file must be a mapping")
-    try:
-        base = d["base"]
-        torso = d["torso"]
-        arms_d = d["arms"]
-    except KeyError as e:
-        raise ModelFileError(p, f"missing top-level field {e}") from None
+        d = load_yaml(res.read_text(encoding="utf-8"), str(path))
+    return robot_from_file(validate(RobotFile, d, str(path)), str(path))
+
+
+def robot_from_file(f: RobotFile, source: str) -> RobotDesc:
+    """The :class:`RobotDesc` of a validated robot file read from ``source``."""
     arms: dict[str, ArmDesc] = {}
-    for side, ad in arms_d.items():
-        if side not in ("left", "right"):
-            raise ModelFileError(p, f"arms.{side}: arm names must be 'left' or 'right'")
-        joints = tuple(_joint(j, f"arms.{side}.joints[{i}]", p) for i, j in enumerate(ad["joints"]))
-        shapes = tuple(
-            _shape(s, joints[-1].name, f"arms.{side}.collision[{i}]", p)
-            for i, s in enumerate(ad.get("collision", []))
-        )
-        names = {j.name for j in joints}
-        for s in shapes:
-            if s.link not in names:
-                raise UnknownNameError(f"{p}: arms.{side}.collision link", s.link, names)
-        postures = {k: tuple(float(x) for x in v) for k, v in ad.get("postures", {}).items()}
+    for side, a in f.arms.items():
+        joints = tuple(_joint(j) for j in a.joints)
         arms[side] = ArmDesc(
             side=side,  # type: ignore[arg-type]
             joints=joints,
-            tool_offset=_vec(ad.get("tool_offset", [0, 0, 0]), 3, f"arms.{side}.tool_offset", p),
-            collision=shapes,
-            postures=postures,
+            tool_offset=_vec(a.tool_offset),  # type: ignore[arg-type]
+            collision=tuple(_shape(s, joints[-1].name) for s in a.collision),
+            postures={k: _vec(v) for k, v in a.postures.items()},
         )
-    head = d.get("head", {})
-    head_joints = tuple(
-        _joint(j, f"head.joints[{i}]", p) for i, j in enumerate(head.get("joints", []))
-    )
-    cam = head.get("camera", {})
+    head_joints = tuple(_joint(j) for j in f.head.joints)
+    cam = f.head.camera or CameraFile()
+    head_link = head_joints[-1].name if head_joints else TORSO_LINK
     return RobotDesc(
-        name=str(d.get("name", path.stem)),
-        footprint_to_base_link=_vec(
-            base.get("footprint_to_base_link", [0, 0, 0]), 3, "base.footprint_to_base_link", p
-        ),
-        base_collision=tuple(
-            _shape(s, "base_link", f"base.collision[{i}]", p)
-            for i, s in enumerate(base.get("collision", []))
-        ),
-        torso=_joint(torso["joint"], "torso.joint", p, prismatic=True),
-        torso_collision=tuple(
-            _shape(s, "torso", f"torso.collision[{i}]", p)
-            for i, s in enumerate(torso.get("collision", []))
-        ),
+        name=f.name or Path(source).stem,
+        footprint_to_base_link=_vec(f.base.footprint_to_base_link),  # type: ignore[arg-type]
+        base_collision=tuple(_shape(s, BASE_LINK) for s in f.base.collision),
+        torso=_joint(f.torso.joint, prismatic=True),
+        torso_collision=tuple(_shape(s, TORSO_LINK) for s in f.torso.collision),
         head_joints=head_joints,
-        head_collision=tuple(
-            _shape(s, head_joints[-1].name if head_joints else "torso", f"head.collision[{i}]", p)
-            for i, s in enumerate(head.get("collision", []))
-        ),
-        camera_position=_vec(cam.get("position", [0, 0, 0]), 3, "head.camera.position", p),
-        camera_fovy_deg=float(cam.get("fovy_deg", 55.0)),
+        head_collision=tuple(_shape(s, head_link) for s in f.head.collision),
+        camera_position=_vec(cam.position),  # type: ignore[arg-type]
+        camera_fovy_deg=float(cam.fovy_deg),
         arms=arms,
-        ik_backend=str(d.get("ik_backend", "pr2_analytic")),
-        source=p,
+        ik_backend=f.ik_backend,
+        source=source,
     )
 
 
