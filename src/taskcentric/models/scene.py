@@ -17,7 +17,7 @@ whole robot against the environment.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -98,6 +98,9 @@ class Scene:
             success, one sigma 93 %, two sigma 87 % (the base is then kept too far
             from the bed to reach the mouth robustly).
         vision_rays_block: the laptop's eye-to-screen rays are obstacles.
+        extend: called with the MjSpec before it is compiled, to add bodies (a
+            simulator's obstacles); geoms in collision group 1 without the robot
+            prefix count as environment.
     """
 
     def __init__(
@@ -110,6 +113,7 @@ class Scene:
         margin_m: float = 0.03,
         base_margin_m: float | None = None,
         vision_rays_block: bool = True,
+        extend: Callable[[mujoco.MjSpec], None] | None = None,
     ) -> None:
         if variant not in VARIANTS:
             raise InvalidInputError("variant", variant, choices=VARIANTS)
@@ -152,6 +156,8 @@ class Scene:
                 ex = spec.add_exclude()
                 ex.bodyname1 = f"{ROBOT_PREFIX}torso_lift_link"
                 ex.bodyname2 = link_body_name(joint.name)
+        if extend is not None:  # extra bodies (a simulator's obstacles), before compiling
+            extend(spec)
         self.spec = spec
         try:
             self.model = spec.compile()
