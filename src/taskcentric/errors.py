@@ -81,3 +81,7 @@ class OutputError(TaskcentricError, OSError):
 
     def __str__(self) -> str:
         return self.args[0]
+
+
+class PlanningError(TaskcentricError):
+    """The task planner found no valid plan: no plan exists, it timed out, or a plan is invalid."""
