@@ -66,7 +66,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         samples = sample_uncontrollable(Scene("bed"), 9, a.seed)
         with ResultStore(Path(tmp) / "sweep.sqlite", task="wiping_mouth", env="bed",
-                         person="male_50th", budget="quick", seed=a.seed, method="toc") as store:
+                         person="male_50th", budget="quick", seed=a.seed, method="toc",
+                         max_configs=1) as store:
             run_sweep("wiping_mouth", "bed", samples=samples, store=store, budget="quick",
                       seed=a.seed, max_configs=1, method="toc", progress=False)
             lookup = ConfigLookup.from_store(store)

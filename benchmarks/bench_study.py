@@ -58,7 +58,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.from_store:
         from taskcentric.toc.store import ResultStore
 
-        store = ResultStore(args.from_store)
+        # legacy_ok: the committed paper study's store predates problem digests
+        store = ResultStore(args.from_store, legacy_ok=True)
         rows = [s.result for _, s in store.items() if "method" in s.result
                 and s.result["env"] != "bed_no_wall"]
         out = {"source": args.from_store, **summarize(rows, _statistics(rows))}

@@ -93,11 +93,11 @@ def test_wilson_interval():
 def test_study_rows_skip_the_stored_correlation_figure(tmp_path):
     """A resumed study reads its rows back from a store that also holds Fig. 2.13's
     data, which has no method (it crashed on it once)."""
-    from taskcentric.evaluation.study import study_rows
+    from taskcentric.evaluation.study import study_problem, study_rows
     from taskcentric.toc.store import ResultStore
 
-    with ResultStore(tmp_path / "s.sqlite", task="chapter2", env="bed", person="male_50th",
-                     budget="quick", seed=0) as store:
+    problem = study_problem(["bed"], ["shaving"], ["toc", "ik"], budget="quick", trials=12, seed=0)
+    with ResultStore(tmp_path / "s.sqlite", problem) as store:
         row = {"env": "bed", "task": "shaving", "method": "toc", "success_rate": 0.5}
         store.put("bed|shaving|toc|12", {}, row, 1.0)
         store.put("bed|shaving|ik|12", {}, {**row, "method": "ik"}, 1.0)

@@ -13,7 +13,13 @@ import numpy as np
 import pytest
 from sklearn.exceptions import NotFittedError
 
-from taskcentric.errors import InvalidInputError, MissingDependencyError, ModelFileError
+from taskcentric.digest import ProblemMismatchError, sweep_problem
+from taskcentric.errors import (
+    InvalidInputError,
+    MissingDependencyError,
+    ModelFileError,
+    TaskcentricError,
+)
 from taskcentric.models.scene import Scene
 from taskcentric.toc import sweep as sweep_mod
 from taskcentric.toc.cli_sweep import add_build_parser, add_query_parser
@@ -22,12 +28,18 @@ from taskcentric.toc.store import ResultStore
 from taskcentric.toc.sweep import run_sweep, sample_key, sample_uncontrollable
 
 TASK, ENV, BUDGET, SEED = "wiping_mouth", "bed", "quick", 3
-META = dict(task=TASK, env=ENV, person="male_50th", budget=BUDGET, seed=SEED)
+META = dict(task=TASK, env=ENV, person="male_50th", budget=BUDGET, seed=SEED,
+            method="toc_robust", max_configs=1)
 COMPARED = ("configs", "score", "reachability", "manipulability", "evaluations", "seed")
 
 
+def _problem(**changes):
+    kw = {**META, **changes}
+    return sweep_problem(kw.pop("task"), kw.pop("env"), **kw)
+
+
 def _store(path: Path) -> ResultStore:
-    return ResultStore(path, **META)
+    return ResultStore(path, _problem())
 
 
 def _sweep(store: ResultStore, samples, **kw):
@@ -89,27 +101,35 @@ def test_store_round_trip(tmp_path):
         assert got.params == params and got.result == result and got.seconds == 4.5
         assert s.get("nope") is None
         assert dict(s.items())["k2"].result == {"score": 0.5}
-        assert s.meta["task"] == TASK and s.meta["seed"] == str(SEED) and "version" in s.meta
+        assert s.meta["label.task"] == TASK and s.meta["component.seed"] == str(SEED)
+        assert s.meta["digest"] == _problem().digest and "component.version" in s.meta
+        with pytest.raises(TaskcentricError, match="opened for reading"):
+            s.delete("k1")
+    with _store(tmp_path / "s.sqlite") as s:
         assert s.delete("k1") and not s.delete("k1") and s.keys() == ["k2"]
 
 
 @pytest.mark.parametrize(
-    ("field", "value"),
+    ("field", "value", "words"),
     [
-        ("task", "shaving"),
-        ("env", "wheelchair"),
-        ("person", "female_50th"),
-        ("budget", "paper"),
-        ("seed", 4),
+        ("task", "shaving", "the task"),
+        ("env", "wheelchair", "the room"),
+        ("person", "female_50th", "the person"),
+        ("budget", "paper", "the budget"),
+        ("seed", 4, "the seed"),
+        ("method", "toc", "the method"),
+        ("max_configs", 2, r"the maximum number of configurations \(--max-configs\)"),
     ],
 )
-def test_store_refuses_another_run(tmp_path, field, value):
+def test_store_refuses_another_run(tmp_path, field, value, words):
     path = tmp_path / "s.sqlite"
     _store(path).close()
-    with pytest.raises(InvalidInputError, match=rf"s\.sqlite: {field} = .*{value}.*as stored"):
-        ResultStore(path, **{**META, field: value})
-    err = pytest.raises(InvalidInputError, ResultStore, path, **{**META, field: value}).value
-    assert err.source == str(path) and err.name == field and str(META[field]) in err.expected
+    with pytest.raises(ProblemMismatchError,
+                       match=rf"s\.sqlite: {words} differs from what this store was built for "
+                             r"\(.*\); use another --store"):
+        ResultStore(path, _problem(**{field: value}))
+    with _store(path) as s:  # the same problem still opens it
+        assert s.problem.digest == _problem().digest
 
 
 def test_store_errors(tmp_path):
@@ -117,8 +137,9 @@ def test_store_errors(tmp_path):
         ResultStore(tmp_path / "absent.sqlite")
     bad = tmp_path / "bad.sqlite"
     bad.write_text("this is not sqlite" * 100)
-    with pytest.raises(ModelFileError, match=r"bad\.sqlite: not a taskcentric result store"):
-        ResultStore(bad, **META)
+    with pytest.raises(ModelFileError, match=r"bad\.sqlite: is damaged or not a taskcentric "
+                                             "result store"):
+        ResultStore(bad, _problem())
 
 
 # ---------------------------------------------------------------------------- samples
@@ -207,8 +228,11 @@ def test_sweep_validates_inputs(tmp_path):
             _sweep(store, [{}], workers=2, scheduler="tcp://localhost:8786")
         with pytest.raises(InvalidInputError, match="person/yaw"):
             _sweep(store, [{"person/yaw": 0.1}])
-        with pytest.raises(InvalidInputError, match="seed = '9'"):
-            run_sweep(TASK, ENV, samples=[{}], store=store, budget=BUDGET, seed=9)
+        with pytest.raises(ProblemMismatchError, match="the seed differs .*'3' stored, '9' now"):
+            run_sweep(TASK, ENV, samples=[{}], store=store, budget=BUDGET, seed=9, max_configs=1)
+    with ResultStore(tmp_path / "v.sqlite") as reader, pytest.raises(InvalidInputError,
+                                                                      match="opened for writing"):
+        _sweep(reader, [{}])
 
 
 def test_scheduler_needs_distributed(tmp_path, monkeypatch, three_samples):
@@ -294,6 +318,12 @@ def test_lookup_save_load_round_trip(tmp_path):
     assert back.predict(Q) == lk.predict(Q)
 
 
+def _with_checksum(doc: dict) -> str:
+    from taskcentric.toc.lookup import _checksum
+
+    return json.dumps({**doc, "checksum": _checksum(doc)})
+
+
 @pytest.mark.parametrize(
     ("text", "problem"),
     [
@@ -306,6 +336,17 @@ def test_lookup_save_load_round_trip(tmp_path):
         (
             '{"format": "taskcentric.config_lookup", "format_version": 1, "n_neighbors": 1,'
             ' "feature_names": ["a", "b"], "X": [[1.0]], "results": [{}]}',
+            "format_version 1 .*rebuild",
+        ),
+        (
+            '{"format": "taskcentric.config_lookup", "format_version": 2, "n_neighbors": 1,'
+            ' "feature_names": ["a", "b"], "X": [[1.0, 2.0]], "results": [{}]}',
+            "has no checksum: edited by hand",
+        ),
+        (
+            _with_checksum({"format": "taskcentric.config_lookup", "format_version": 2,
+                            "n_neighbors": 1, "feature_names": ["a", "b"], "X": [[1.0]],
+                            "results": [{}]}),
             "field 'X'",
         ),
     ],
@@ -427,7 +468,7 @@ def test_cli_build_and_query(swept, tmp_path, capsys, count_jobs):
                 "5",
             ]
         )
-    with pytest.raises(InvalidInputError, match=r"wm\.sqlite: budget"):
+    with pytest.raises(ProblemMismatchError, match=r"wm\.sqlite: the budget differs"):
         _run(
             [
                 "toc",
@@ -446,20 +487,3 @@ def test_cli_build_and_query(swept, tmp_path, capsys, count_jobs):
                 str(lookup),
             ]
         )
-
-
-def test_store_records_the_method_and_old_stores_hold_toc(tmp_path):
-    """A store records the method it is for; one with samples and no recorded method
-    was written before methods were recorded and holds the dissertation's TOC."""
-    s = ResultStore(tmp_path / "new.sqlite", **META)
-    s.check_meta(method="toc_robust")  # empty, no method yet: recorded
-    assert s.meta["method"] == "toc_robust"
-    with pytest.raises(InvalidInputError, match="method"):
-        s.check_meta(method="toc")
-    s.close()
-    old = ResultStore(tmp_path / "old.sqlite", **META)
-    old.put("k", {"person/offset_x": 0.0}, {"score": 1.0}, 1.0)
-    with pytest.raises(InvalidInputError, match="'toc' as stored"):
-        old.check_meta(method="toc_robust")
-    old.check_meta(method="toc")
-    old.close()

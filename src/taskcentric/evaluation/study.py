@@ -9,7 +9,10 @@ per-trial success against TOC's.
 
 Every finished (room, task, method) is written to an SQLite store at once, so
 an interrupted study resumes where it stopped; jobs run in-process, on local
-processes or on a Dask cluster, like the offline sweep.
+processes or on a Dask cluster, like the offline sweep. The store is bound to
+:func:`study_problem` (the rooms', tasks', person's and robot's content, the
+methods, budget, trials, seed and version): a study folder resumed with other
+settings, or after a room or task changed, is refused saying what differs.
 """
 
 from __future__ import annotations
@@ -59,6 +62,50 @@ def study_pairs(envs: Sequence[str], tasks: Sequence[str] | None) -> list[tuple[
         chosen = list(tasks) if tasks else list(WHEELCHAIR_TASKS if chair else BED_TASKS)
         pairs += [(env, t) for t in chosen if not (chair and t == "cleaning_legs")]
     return pairs
+
+
+def has_wall_job(envs: Sequence[str], tasks: Sequence[str] | None) -> bool:
+    """Whether the study runs Fig. 2.14's shaving without the wall."""
+    return "bed" in envs and (not tasks or "shaving" in tasks)
+
+
+def study_problem(
+    envs: Sequence[str],
+    tasks: Sequence[str] | None,
+    methods: Sequence[str],
+    *,
+    budget: str,
+    trials: int,
+    seed: int,
+    person: str = "male_50th",
+    robot: str = "pr2",
+):
+    """The :class:`~taskcentric.digest.Problem` a study's store is bound to: the content of
+    every room and task it runs (with Fig. 2.13's wiping the mouth and Fig. 2.14's
+    bed without the wall), the person and robot, and its settings. Names are sorted:
+    the order they are given in does not change a row."""
+    from taskcentric.digest import Problem, canonical, digest, load_input
+
+    pairs = study_pairs(envs, tasks)
+    rooms = {env for env, _ in pairs} | set(envs)
+    names = {task for _, task in pairs}
+    if "bed" in envs:
+        names.add("wiping_mouth")  # the correlation figure
+    if has_wall_job(envs, tasks):
+        rooms.add("bed_no_wall")
+        names.add("shaving")
+    contents = {
+        "rooms": {r: canonical(load_input("room", r)) for r in sorted(rooms)},
+        "tasks": {t: canonical(load_input("task", t)) for t in sorted(names)},
+        "person": canonical(load_input("person", person)),
+        "robot": canonical(load_input("robot", robot)),
+    }
+    components = {k: digest(v) for k, v in contents.items()}
+    components |= {"methods": ",".join(sorted(methods)), "budget": str(budget),
+                   "trials": str(int(trials)), "seed": str(int(seed)), "version": __version__}
+    labels = {"envs": ",".join(envs), "tasks": ",".join(tasks) if tasks else "",
+              "person": str(person), "robot": str(robot)}
+    return Problem("chapter2_study", components, contents, labels)
 
 
 def pair_seed(seed: int, env: str, task: str) -> int:
@@ -121,11 +168,8 @@ def run_study(
     progress: Callable[[int, int, str], None] | None = None,
 ) -> StudyResult:
     """Run (or resume) the study into ``out``: store, results.csv, report.md, figures."""
-    from taskcentric.evaluation.capability_map import cached
-    from taskcentric.kinematics.solvers import make_solver
-    from taskcentric.models.robot import ArmKinematics, load_robot
+    from taskcentric.digest import ProblemMismatchError
     from taskcentric.toc.store import ResultStore
-    from taskcentric.toc.sweep import run_jobs
 
     for m in methods:
         if m not in METHODS:
@@ -141,10 +185,33 @@ def run_study(
     for env in envs:
         load_room(env)  # an unknown room fails here, naming the valid ones
     study_pairs(envs, tasks)  # and an unknown task, before anything is written
+    problem = study_problem(envs, tasks, methods, budget=budget, trials=trials, seed=seed,
+                            person=person)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    store = ResultStore(out / "study.sqlite", task="chapter2", env="+".join(envs),
-                        person=person, budget=budget, seed=seed)
+    try:
+        store = ResultStore(out / "study.sqlite", problem)
+    except ProblemMismatchError as e:
+        raise ProblemMismatchError(e.path, e.differences, "this study's store",
+                                   "use another --out folder (or delete its study.sqlite "
+                                   "to start over)") from None
+    try:
+        return _run_study(out, store, envs=envs, tasks=tasks, methods=methods, budget=budget,
+                          trials=trials, seed=seed, person=person, workers=workers,
+                          scheduler=scheduler, progress=progress)
+    finally:
+        store.close()
+
+
+def _run_study(out: Path, store, *, envs: Sequence[str], tasks: Sequence[str] | None,
+               methods: Sequence[str], budget: str, trials: int, seed: int, person: str,
+               workers: int, scheduler: str | None,
+               progress: Callable[[int, int, str], None] | None) -> StudyResult:
+    from taskcentric.evaluation.capability_map import cached
+    from taskcentric.kinematics.solvers import make_solver
+    from taskcentric.models.robot import ArmKinematics, load_robot
+    from taskcentric.toc.sweep import run_jobs
+
     cmap_path = None
     if any(m.startswith("capability_map") for m in methods):
         kin = ArmKinematics(load_robot("pr2"), "left")
@@ -165,7 +232,7 @@ def run_study(
                          "cmap": cmap_path if method.startswith("capability_map") else None}
     # Fig. 2.14: shaving with the wall moved away, TOC only
     wall_key = None
-    if "bed" in envs and (tasks is None or "shaving" in tasks):
+    if has_wall_job(envs, tasks):
         wall_key = f"bed_no_wall|shaving|toc|{trials}"
         if wall_key not in store:
             jobs[wall_key] = {"env": "bed_no_wall", "task": "shaving", "method": "toc",

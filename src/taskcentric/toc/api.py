@@ -19,7 +19,7 @@ from taskcentric.models.scene import Scene
 from taskcentric.tasks import load_task
 from taskcentric.toc import ROBUST_SAMPLES, TOC_METHODS
 from taskcentric.toc.montecarlo import ERROR_MODELS, MonteCarloResult, monte_carlo
-from taskcentric.toc.result import config_from_json, config_to_json
+from taskcentric.toc.result import config_bounds, config_to_json, parse_configs
 from taskcentric.toc.robust import EFFORTS, RobustToc, check_samples
 from taskcentric.toc.scoring import TocScorer
 from taskcentric.toc.search import SearchSettings, TocSearch
@@ -162,13 +162,19 @@ def evaluate(
     error_model: str = "dissertation",
 ) -> MonteCarloResult:
     """Monte Carlo success of a result dict's configurations (exact test models) under
-    one of :data:`~taskcentric.toc.montecarlo.ERROR_MODELS`."""
+    one of :data:`~taskcentric.toc.montecarlo.ERROR_MODELS`.
+
+    Every configuration must be finite and within the room's bounds (base x, y,
+    theta, torso, furniture): otherwise an ``InvalidInputError`` names the field
+    (``configs[0].torso``), the value and the valid range. A configuration
+    outside them would be scored as if the robot could take it.
+    """
     if error_model not in ERROR_MODELS:
         raise InvalidInputError("--error-model", error_model, choices=ERROR_MODELS)
     spec = load_task(result.get("task_source", result["task"]))
     scene = scene or make_scene(result.get("env_source", result["env"]),
                                 result.get("person", "male_50th"), variant="exact")
-    configs = [config_from_json(c, f"configs[{i}]") for i, c in enumerate(result["configs"])]
+    configs = parse_configs(result.get("configs"), config_bounds(scene))
     return monte_carlo(scene, spec, configs, trials=trials, seed=seed,
                        nominal=result.get("uncontrollable") or None, progress=progress,
                        **ERROR_MODELS[error_model])

@@ -96,10 +96,13 @@ def cmd_build(args: argparse.Namespace) -> int:
         raise InvalidInputError("--workers", args.workers, "a number of processes >= 1")
     scene = Scene(args.env, person)
     samples = sample_uncontrollable(scene, args.samples, args.seed)
-    with ResultStore(
-        args.store, task=task, env=args.env, person=person, budget=args.budget, seed=args.seed,
-        method=args.method,
-    ) as store:
+    from taskcentric.digest import sweep_problem
+
+    # the store is bound to the digest of everything that decides its samples; a second
+    # build on it waits for the first (it then finds the samples that one finished)
+    problem = sweep_problem(task, args.env, person=person, budget=args.budget,
+                            method=args.method, max_configs=args.max_configs, seed=args.seed)
+    with ResultStore(args.store, problem) as store:
         try:
             report = run_sweep(
                 task,

@@ -16,6 +16,14 @@ Follows the scikit-learn estimator contract: ``__init__`` stores hyperparameters
 only, :meth:`ConfigLookup.fit` returns ``self`` and sets the ``*_`` attributes,
 :meth:`ConfigLookup.predict` refuses when unfitted; :meth:`ConfigLookup.save`
 writes JSON (never pickle) with the package version.
+
+A lookup fitted on a store carries the store's :class:`~taskcentric.digest.Problem`
+and the room's configuration bounds; the file carries a SHA-256 ``checksum`` of
+everything else in it. :meth:`ConfigLookup.load` refuses a file whose checksum does
+not match (edited by hand or damaged), one built for a task, room, person or
+robot that now reads differently or by another taskcentric version (saying what
+differs), and one whose configurations are non-finite or outside the recorded
+bounds: ``toc query`` never answers from it.
 """
 
 from __future__ import annotations
@@ -33,11 +41,23 @@ from sklearn.exceptions import NotFittedError
 from sklearn.neighbors import KDTree
 
 from taskcentric import __version__
-from taskcentric.errors import InvalidInputError, ModelFileError
+from taskcentric.digest import (
+    Problem,
+    ProblemMismatchError,
+    current_problem,
+    differences,
+    text_digest,
+)
+from taskcentric.errors import InvalidInputError, ModelFileError, TaskcentricError
+from taskcentric.toc.result import parse_configs
 from taskcentric.toc.store import ResultStore
 
 FORMAT = "taskcentric.config_lookup"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: problem, bounds and checksum
+# what to do about a damaged lookup, and about one built for other inputs
+REBUILD = ("rebuild it with the same 'taskcentric toc build' command (its store keeps the "
+           "finished samples)")
+REBUILD_OTHER = "rebuild it with 'taskcentric toc build' and another --store"
 
 
 class ConfigLookup(BaseEstimator):
@@ -50,8 +70,10 @@ class ConfigLookup(BaseEstimator):
 
     Fitted attributes: ``feature_names_`` (the uncontrollable parameter names,
     the columns of ``X``), ``X_`` ``(n_samples, n_features)`` [m, rad],
-    ``results_`` (one result dict per row), ``meta_`` (what the sweep was for),
-    ``nn_`` (the :class:`~sklearn.neighbors.KDTree` index).
+    ``results_`` (one result dict per row), ``meta_`` (what the sweep was for, in
+    words), ``problem_`` (its :class:`~taskcentric.digest.Problem`, or None),
+    ``bounds_`` (parameter -> (lo, hi) [m, rad] every result's configurations lie
+    in, or None), ``nn_`` (the :class:`~sklearn.neighbors.KDTree` index).
     """
 
     def __init__(self, n_neighbors: int = 1) -> None:
@@ -65,8 +87,14 @@ class ConfigLookup(BaseEstimator):
         *,
         feature_names: Sequence[str] | None = None,
         meta: Mapping[str, Any] | None = None,
+        problem: Problem | None = None,
+        bounds: Mapping[str, tuple[float, float]] | None = None,
     ) -> ConfigLookup:
-        """Index samples ``X`` ``(n, d)`` with their result dicts ``y``; returns self."""
+        """Index samples ``X`` ``(n, d)`` with their result dicts ``y``; returns self.
+
+        With ``bounds`` (parameter -> (lo, hi) [m, rad]) every result's ``configs``
+        must be finite and within them (``InvalidInputError`` naming the field).
+        """
         k = self.n_neighbors
         if isinstance(k, bool) or not isinstance(k, int | np.integer) or k < 1:
             raise InvalidInputError("n_neighbors", k, "a whole number >= 1")
@@ -80,6 +108,10 @@ class ConfigLookup(BaseEstimator):
             raise InvalidInputError(
                 "y", f"{len(results)} results", f"{X_arr.shape[0]} (one per row of X)"
             )
+        if bounds is not None:
+            bounds = {str(n): (float(lo), float(hi)) for n, (lo, hi) in bounds.items()}
+            for i, r in enumerate(results):
+                parse_configs(r.get("configs"), bounds, where=f"results[{i}].configs")
         if k > X_arr.shape[0]:
             raise InvalidInputError("n_neighbors", k, f"at most the {X_arr.shape[0]} samples")
         names = (
@@ -95,6 +127,8 @@ class ConfigLookup(BaseEstimator):
         self.X_ = X_arr
         self.results_ = results
         self.meta_ = dict(meta or {})
+        self.problem_ = problem
+        self.bounds_ = bounds
         # scikit-learn's KDTree queried directly: NearestNeighbors.kneighbors validates
         # its input on every call (measured: median 0.29 ms a query against 0.06 ms),
         # and brute force pays a thread pool per query (~30 ms)
@@ -122,9 +156,13 @@ class ConfigLookup(BaseEstimator):
         X = np.array([[s.params[n] for n in names] for s in rows], dtype=float).reshape(
             len(rows), len(names)
         )
-        meta = {k: v for k, v in store.meta.items() if k != "created"}
+        problem = store.problem
+        if problem is None or problem.kind != "toc_sweep":
+            kind = problem.kind if problem is not None else "an old store"
+            raise ModelFileError(str(store.path), f"holds {kind}, not a TOC sweep to fit on")
         return cls(n_neighbors=n_neighbors).fit(
-            X, [s.result for s in rows], feature_names=names, meta=meta
+            X, [s.result for s in rows], feature_names=names, meta=describe(problem),
+            problem=problem, bounds=sweep_bounds(problem),
         )
 
     # ------------------------------------------------------------------ predict
@@ -170,9 +208,10 @@ class ConfigLookup(BaseEstimator):
 
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> None:
-        """Write the lookup as JSON (atomically: a crash leaves the old file)."""
+        """Write the lookup as JSON with its checksum (atomically: a crash leaves the old file)."""
+        from taskcentric.fileio import atomic_write_text
+
         self._check_fitted()
-        p = Path(path)
         doc = {
             "format": FORMAT,
             "format_version": FORMAT_VERSION,
@@ -180,16 +219,27 @@ class ConfigLookup(BaseEstimator):
             "n_neighbors": int(self.n_neighbors),
             "feature_names": list(self.feature_names_),
             "meta": self.meta_,
+            "problem": None if self.problem_ is None else self.problem_.to_json(),
+            "bounds": None if self.bounds_ is None else
+            {k: [lo, hi] for k, (lo, hi) in self.bounds_.items()},
             "X": self.X_.tolist(),
             "results": self.results_,
         }
-        tmp = p.with_name(p.name + ".tmp")
-        tmp.write_text(json.dumps(doc))
-        tmp.replace(p)
+        doc = json.loads(json.dumps(doc))  # the checksum is of what load will read
+        doc["checksum"] = _checksum(doc)
+        atomic_write_text(path, json.dumps(doc))
 
     @classmethod
-    def load(cls, path: str | Path) -> ConfigLookup:
-        """Read a file written by :meth:`save` and rebuild the index."""
+    def load(cls, path: str | Path, *, check_inputs: bool = True) -> ConfigLookup:
+        """Read a file written by :meth:`save`, check it and rebuild the index.
+
+        Refused (``ModelFileError``, or ``ProblemMismatchError`` saying what differs):
+        not a lookup, an older format, a checksum that does not match, configurations
+        non-finite or outside the recorded bounds, and, with ``check_inputs``, a
+        task, room, person or robot that reads differently now than when it was
+        built (an input whose file is gone is not compared) or another taskcentric
+        version.
+        """
         p = Path(path)
         if not p.is_file():
             raise ModelFileError(
@@ -207,8 +257,11 @@ class ConfigLookup(BaseEstimator):
                 str(p),
                 f"format_version {doc.get('format_version')!r} (written by taskcentric "
                 f"{doc.get('version', '?')}); this taskcentric {__version__} reads "
-                f"{FORMAT_VERSION}; rebuild it with 'taskcentric toc build'",
+                f"{FORMAT_VERSION}; {REBUILD_OTHER}",
             )
+        if doc.get("checksum") != _checksum(doc):
+            what = "has no checksum" if "checksum" not in doc else "does not match its checksum"
+            raise ModelFileError(str(p), f"{what}: edited by hand or damaged; {REBUILD}")
         for field, kind in (
             ("feature_names", list),
             ("X", list),
@@ -225,9 +278,55 @@ class ConfigLookup(BaseEstimator):
             raise ModelFileError(
                 str(p), f"field 'X' is not a list of {len(doc['feature_names'])}-number rows"
             ) from None
+        problem, bounds = None, None
+        if doc.get("problem") is not None:
+            try:
+                problem = Problem.from_json(doc["problem"])
+            except ValueError as e:
+                raise ModelFileError(str(p), f"field 'problem': {e}; {REBUILD}") from None
+            if check_inputs:
+                found = differences(problem, current_problem(problem))
+                if found:
+                    raise ProblemMismatchError(str(p), found, "this lookup", REBUILD_OTHER)
+        if doc.get("bounds") is not None:
+            b = doc["bounds"]
+            ok = isinstance(b, dict) and all(
+                isinstance(v, list) and len(v) == 2
+                and all(isinstance(x, int | float) and math.isfinite(x) for x in v)
+                for v in b.values())
+            if not ok:
+                raise ModelFileError(str(p), "field 'bounds' is not {parameter: [lo, hi]}")
+            bounds = {k: (float(v[0]), float(v[1])) for k, v in b.items()}
         try:
             return cls(n_neighbors=doc["n_neighbors"]).fit(
-                X, doc["results"], feature_names=doc["feature_names"], meta=doc.get("meta")
+                X, doc["results"], feature_names=doc["feature_names"], meta=doc.get("meta"),
+                problem=problem, bounds=bounds,
             )
         except InvalidInputError as e:
             raise ModelFileError(str(p), str(e)) from None
+
+
+def _checksum(doc: Mapping[str, Any]) -> str:
+    body = {k: v for k, v in doc.items() if k != "checksum"}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return "sha256:" + text_digest(text)
+
+
+def describe(problem: Problem) -> dict[str, str]:
+    """What a sweep was for, in words: its labels (names or paths) and settings."""
+    settings = {k: v for k, v in problem.components.items() if k not in problem.contents}
+    return {**problem.labels, **settings}
+
+
+def sweep_bounds(problem: Problem) -> dict[str, tuple[float, float]]:
+    """The configuration bounds [m, rad] of a sweep's room and robot (as they read now)."""
+    from taskcentric.models.scene import Scene
+    from taskcentric.toc.result import config_bounds
+
+    labels = problem.labels
+    try:
+        scene = Scene(labels["env"], labels.get("person", "male_50th"),
+                      labels.get("robot", "pr2"))
+    except KeyError as e:
+        raise TaskcentricError(f"the sweep's problem names no {e.args[0]}") from None
+    return config_bounds(scene)

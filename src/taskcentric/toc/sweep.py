@@ -16,6 +16,7 @@ import inspect
 import itertools
 import math
 import multiprocessing
+import os
 import time
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -26,10 +27,12 @@ from typing import Any
 import numpy as np
 from scipy.stats import qmc
 
+from taskcentric.digest import sweep_problem
 from taskcentric.errors import InvalidInputError, MissingDependencyError
 from taskcentric.models.scene import Scene
 from taskcentric.progress import Progress
 from taskcentric.toc.api import BUDGETS, METHODS, optimize
+from taskcentric.toc.lifeline import die_with_parent
 from taskcentric.toc.store import ResultStore
 
 # Sample values are rounded to this many decimals (0.1 mm, 0.1 mrad) before
@@ -180,7 +183,9 @@ def run_sweep(
     Args:
         task, env, person: built-in names or files (as :func:`~taskcentric.toc.api.optimize`).
         samples: uncontrollable values per sample, e.g. from :func:`sample_uncontrollable`.
-        store: where results go; it must be for the same task/env/person/budget/seed.
+        store: where results go, opened for writing for this very problem
+            (:func:`~taskcentric.digest.sweep_problem` of these arguments); another
+            problem is refused, saying what differs.
         budget, max_configs, method: as for ``optimize``. Each sample's optimizer seed is
             :func:`sample_seed` of ``seed`` and the sample key.
         workers: 1 runs in this process; more runs a local process pool.
@@ -208,7 +213,10 @@ def run_sweep(
         )
     if method not in METHODS:
         raise InvalidInputError("--method", method, choices=METHODS)
-    store.check_meta(task=task, env=env, person=person, budget=budget, seed=seed, method=method)
+    if not store.writable:
+        raise InvalidInputError("store", str(store.path), "a store opened for writing")
+    store.check(sweep_problem(task, env, person=person, budget=budget, method=method,
+                              max_configs=max_configs, seed=seed))
 
     allowed = set(Scene(env, person).parameter_names("uncontrollable"))
     by_key: dict[str, dict[str, float]] = {}
@@ -301,8 +309,10 @@ def run_jobs(
 def _make_executor(workers: int, scheduler: str | None) -> tuple[Executor, Callable[[], None]]:
     """The executor and how to stop it without waiting for work still running."""
     if scheduler is None:
-        # spawn, not fork: MuJoCo and BLAS threads in the parent do not survive a fork
-        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+        # spawn, not fork: MuJoCo and BLAS threads in the parent do not survive a fork;
+        # the workers die with this process, also when it is killed (toc.lifeline)
+        pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=die_with_parent, initargs=(os.getpid(),))
         return pool, lambda: pool.shutdown(wait=False, cancel_futures=True)
     try:
         from distributed import Client
