@@ -1,0 +1,353 @@
+"""One autonomous setup of the bedside system in simulation, and whether it succeeded.
+
+:func:`run_setup` builds the simulated world (room, person lying where the
+``shift`` puts them, robot about 1 m from the bed on the side of its first
+configuration, facing the bed and looking at the tag, as in the mannequin
+study of dissertation §3.5.2), the devices, the system and a simulated user,
+and runs the system until the task is done or the system stops safely.
+
+Success is the dissertation's (§3.5.2): after the autonomous setup, every goal
+of the task is reachable collision-free (5-DoF: free about the tool axis, as
+the PR2's infinite-roll wrist makes them) from the configuration(s) actually
+reached, in the exact model of the real, shifted person, without the user
+moving the bed or the base; feeding also needs the head rest >= 55 deg.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from taskcentric.bedside import planning as pl
+from taskcentric.bedside.devices import Devices, Robot
+from taskcentric.bedside.safety import SafetyMonitor
+from taskcentric.bedside.sim.bed import SimBed
+from taskcentric.bedside.sim.head import SimHead, SimTagDetector, SimTorso, tag_world_pose
+from taskcentric.bedside.sim.world import DT, SimWorld, Truth
+from taskcentric.bedside.system import CONDITIONS, BedsideSystem, Selection
+from taskcentric.bedside.user import SimulatedUser
+from taskcentric.errors import InvalidInputError, UnknownNameError
+
+FAULTS = ("tag_lost", "bed_stuck", "mat_unplugged", "person_leaves", "planner_failure",
+          "arm_blocked", "run_stop")
+FEEDING_MIN_HEAD_REST_DEG = 55.0
+MAX_SIM_S = 1800.0
+START_DISTANCE_M = 1.0  # from the bed's side (§3.5.2: "~1 m away and facing Autobed")
+# when a fault starts if no time is given [s of simulated time]: during the step it hits
+DEFAULT_FAULT_TIME = {"tag_lost": 45.0, "bed_stuck": 20.0, "mat_unplugged": 0.0,
+                      "person_leaves": 8.0, "planner_failure": 0.0, "arm_blocked": 0.0,
+                      "run_stop": 30.0}
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """What one run does. Shifts [m] move the person from the bed's centre line."""
+
+    task: str
+    room: str = "bed"
+    person: str = "mannequin"
+    shift_x: float = 0.0
+    shift_y: float = 0.0
+    condition: str = "full"
+    faults: Mapping[str, float] = field(default_factory=dict)
+    seed: int = 0
+
+
+def parse_fault(text: str) -> tuple[str, float]:
+    """``NAME`` or ``NAME@SECONDS`` -> (name, start time [s])."""
+    name, _, at = text.partition("@")
+    if name not in FAULTS:
+        raise UnknownNameError("--fault", name, FAULTS)
+    if not at:
+        return name, DEFAULT_FAULT_TIME[name]
+    try:
+        t = float(at)
+    except ValueError:
+        raise InvalidInputError("--fault", text,
+                                "NAME or NAME@SECONDS, e.g. bed_stuck@20") from None
+    if not (math.isfinite(t) and 0.0 <= t <= MAX_SIM_S):
+        raise InvalidInputError("--fault", text, f"a start time in [0, {MAX_SIM_S:g}] s")
+    return name, t
+
+
+def check_spec(spec: RunSpec) -> None:
+    """Refuse what cannot be run, naming the input and the valid choices."""
+    if spec.task not in pl.MENU_TASKS.values():
+        raise UnknownNameError("--task", spec.task, sorted(pl.MENU_TASKS.values()))
+    if spec.condition not in CONDITIONS:
+        raise UnknownNameError("--condition", spec.condition, CONDITIONS)
+    for name in spec.faults:
+        if name not in FAULTS:
+            raise UnknownNameError("--fault", name, FAULTS)
+    from taskcentric.models.room import load_room
+
+    room = load_room(spec.room)
+    if room.person_support != "bed":
+        raise InvalidInputError("--room", spec.room, "a room whose person lies on a bed (the "
+                                "bedside system needs the robotic bed)")
+    for flag, v in (("--shift-x", spec.shift_x), ("--shift-y", spec.shift_y)):
+        if not math.isfinite(v):
+            raise InvalidInputError(flag, v, "a finite shift [m]")
+    bed = room.object(room.support_object).spec
+    half = bed.mattress_width / 2
+    if abs(spec.shift_y) > half - 0.15:  # the trunk half-width must stay on the mattress
+        raise InvalidInputError("--shift-y", spec.shift_y,
+                                f"a shift within +-{half - 0.15:.2f} m (the person must stay "
+                                "on the mattress)")
+    if abs(spec.shift_x) > 0.30:
+        raise InvalidInputError("--shift-x", spec.shift_x, "a shift within +-0.30 m along the "
+                                "bed (the person must stay on the mattress)")
+
+
+# ---------------------------------------------------------------------------- building
+
+
+def _start_pose(world: SimWorld, side: float) -> tuple[float, float, float]:
+    """About 1 m from the bed's side, midway along it, facing it (§3.5.2)."""
+    room = world.scene.room
+    bed = room.object(room.support_object)
+    x_mid = bed.placement.x + 0.5 * (bed.spec.base_x_min + bed.spec.base_x_max)
+    y = side * (bed.spec.base_width / 2 + START_DISTANCE_M + 0.35)
+    return (x_mid, y, -side * math.pi / 2)
+
+
+def build_devices(world: SimWorld) -> Devices:
+    from taskcentric.bedside.pressure import SimPressureMat
+    from taskcentric.bedside.sim.arm import SimArm
+    from taskcentric.bedside.sim.base import SimBase
+
+    det = SimTagDetector(world)
+    head = SimHead(world, det)
+    robot = Robot(base=SimBase(world, tag_detector=det), torso=SimTorso(world),
+                  arms={s: SimArm(world, s) for s in world.scene.robot.arms}, head=head,
+                  tag_detector=det)
+    return Devices(bed=SimBed(world), mat=SimPressureMat(world), robot=robot)
+
+
+def _bed_frame_head(scene) -> tuple[float, float]:
+    """The true head centre in the bed frame (x along the bed, y across) [m]."""
+    room = scene.room
+    pl_ = room.object(room.support_object).placement
+    p = scene.world_T_frame("head")[:3, 3]
+    c, s = math.cos(pl_.yaw), math.sin(pl_.yaw)
+    dx, dy = p[0] - pl_.x, p[1] - pl_.y
+    return (c * dx + s * dy, -s * dx + c * dy)
+
+
+@dataclass
+class RunResult:
+    """The record of one run (``result.json``) and the objects to draw it from."""
+
+    record: dict[str, Any]
+    world: SimWorld
+    system: BedsideSystem
+    images: list[Any]
+
+
+def run_setup(
+    spec: RunSpec,
+    select: Callable[[Mapping[str, float]], Selection],
+    *,
+    estimator: Any | None = None,
+    on_handover: Callable[[SimWorld, BedsideSystem], None] | None = None,
+    max_sim_s: float = MAX_SIM_S,
+) -> RunResult:
+    """Run one autonomous setup (and the simulated user's part) in simulation."""
+    check_spec(spec)
+    t_wall = time.perf_counter()
+    from taskcentric.bedside.estimation import default_estimator
+    from taskcentric.tasks import load_task
+
+    task = load_task(spec.task)
+    truth = Truth(offset_x=spec.shift_x, offset_y=spec.shift_y)
+    world = SimWorld(spec.room, spec.person, truth=truth, seed=spec.seed)
+    world.faults = dict(spec.faults)
+    # the bed starts lowest and flat (§3.5.2); the home room at its head-rest default
+    room = world.scene.room
+    start_head = 0.0 if spec.room != "bedroom_home" else math.radians(45.0)
+    world.set("bed/height", 0.0)
+    world.set("bed/head_rest", start_head)
+    # the nominal model (person centred) the system believes before it estimates
+    from taskcentric.models.scene import Scene
+
+    belief = Scene(room, spec.person, world.robot, variant="exact")
+
+    def frame_world(frame: str, values: Mapping[str, float]) -> np.ndarray:
+        belief.configure({k: v for k, v in values.items() if k in belief.parameters})
+        return belief.world_T_frame(frame)
+
+    belief.configure({"bed/height": 0.0, "bed/head_rest": start_head})
+    nominal_head = _bed_frame_head(belief)
+
+    def head_to_offsets(est: tuple[float, float]) -> dict[str, float]:
+        return {"person/offset_x": est[0] - nominal_head[0],
+                "person/offset_y": est[1] - nominal_head[1]}
+
+    # the first configuration's side decides where the robot starts (§3.5.2)
+    probe = select({"person/offset_x": 0.0, "person/offset_y": 0.0})
+    side = math.copysign(1.0, probe.configs[0]["base"]["y"]) if probe.configs else -1.0
+    sx, sy, sth = _start_pose(world, side)
+    for k, v in (("base_x", sx), ("base_y", sy), ("base_theta", sth), ("torso", 0.05)):
+        world.set(k, v)
+    devices = build_devices(world)
+    world.sync()
+    head_true = _bed_frame_head(world.scene)
+    devices.robot.head.look_at(tuple(tag_world_pose(world)[:3, 3]))
+    for _ in range(30):  # settle the head on the tag before the trial starts
+        world.step(DT)
+    world.time = 0.0
+
+    planner_calls = {"n": 0}
+
+    def planner(state, task_name, model, *a, **kw):
+        planner_calls["n"] += 1
+        if world.fault_active("planner_failure") and planner_calls["n"] == 1:
+            raise pl.PlanningError("the planner failed (simulated fault: planner_failure)")
+        return pl.plan(state, task_name, model, *a, **kw)
+
+    bed = room.object(room.support_object)
+    geometry = (bed.placement.x + bed.spec.base_x_min, bed.placement.x + bed.spec.base_x_max,
+                bed.spec.base_width / 2)
+    system = BedsideSystem(
+        devices, lambda: world.time, task=spec.task, select=select,
+        estimator=estimator or default_estimator(), head_to_offsets=head_to_offsets,
+        frame_world=frame_world, bed_geometry=geometry, condition=spec.condition,
+        planner=planner,
+    )
+    user = SimulatedUser(system, seed=spec.seed, run_stop_at=spec.faults.get("run_stop"),
+                         tag_position=lambda: tuple(tag_world_pose(world)[:3, 3]))
+    monitor = SafetyMonitor(world, goals_world=None)
+    images = []
+    achieved: list[dict[str, Any]] = []
+    handed = 0
+    obstacle_placed = False
+    system.command("start", task=spec.task)
+    while system.status not in ("done", "safe_stop") and world.time < max_sim_s:
+        if world.fault_active("person_leaves") and world.truth.present:
+            world.truth.present = False
+            world.set("base_x", world.get("base_x"))  # mark the scene for a sync
+        if world.fault_active("arm_blocked") and not obstacle_placed:
+            obstacle_placed = _place_arm_obstacle(world, system)
+        user.tick(world.time, DT)
+        system.step(DT)
+        world.step(DT)
+        if monitor.goals_world is None and world.truth.present:
+            monitor.goals_world = world.scene.goals_world(task)
+        monitor.tick(system.latched, user_doing_task=system.handed_over)
+        if len(system.achieved) > handed:  # control passed to the user: record the truth
+            handed = len(system.achieved)
+            achieved.append(_achieved(world, system))
+            if on_handover is not None:
+                on_handover(world, system)
+    if system.status not in ("done", "safe_stop"):
+        system._safe_stop(f"the run did not finish within {max_sim_s:g} s of simulated time")
+    record = _record(spec, world, system, task, achieved, head_true, monitor,
+                     time.perf_counter() - t_wall)
+    return RunResult(record, world, system, images)
+
+
+def _place_arm_obstacle(world: SimWorld, system: BedsideSystem) -> bool:
+    """arm_blocked: put a box between the arm's tool and the person's knee once the arm
+    starts moving to the task area; True once placed."""
+    if system.current is None or system.current.name != "move_arm" or system.current.skip:
+        return False
+    arm = system.robot.arms[system.arm_side]
+    tool = arm.state.world_T_tool[:3, 3]
+    goal = system.task_area_goal()[:3, 3]
+    world.move_obstacle(tuple(0.5 * (tool + goal)))
+    system.trace.log("fault", name="arm_blocked", position=list(0.5 * (tool + goal)))
+    return True
+
+
+def _achieved(world: SimWorld, system: BedsideSystem) -> dict[str, Any]:
+    keys = ("base_x", "base_y", "base_theta", "torso", "bed/height", "bed/head_rest")
+    return {"config_index": system.config_index, "time_s": world.time,
+            **{k: world.get(k) for k in keys}}
+
+
+def evaluate_success(world: SimWorld, task, achieved: list[dict[str, Any]], arm: str = "left"
+                     ) -> tuple[np.ndarray, bool]:
+    """Which goals are reachable from the achieved configurations in the true scene, and
+    whether the feeding posture holds; ``(reached (n_goals,), posture_ok)``."""
+    from taskcentric.reach import ReachEvaluator
+
+    reached = np.zeros(task.n_goals, dtype=bool)
+    posture_ok = True
+    saved_arm = world.arm_q(arm)
+    for a in achieved:
+        for k in ("base_x", "base_y", "base_theta", "torso", "bed/height", "bed/head_rest"):
+            world.set(k, a[k])
+        world.sync()
+        ev = ReachEvaluator(world.scene, arm=arm)
+        reached |= ev.evaluate_task(task).reached
+        if task.name == "feeding" and math.degrees(a["bed/head_rest"]) < (
+                FEEDING_MIN_HEAD_REST_DEG - 1e-6):
+            posture_ok = False
+    world.set_arm_q(arm, saved_arm)
+    world.sync()
+    return reached, posture_ok
+
+
+def _record(spec: RunSpec, world: SimWorld, system: BedsideSystem, task, achieved,
+            head_true, monitor: SafetyMonitor, wall_s: float) -> dict[str, Any]:
+    if achieved and world.truth.present:
+        reached, posture_ok = evaluate_success(world, task, achieved, system.arm_side)
+    else:
+        reached, posture_ok = np.zeros(task.n_goals, dtype=bool), False
+    done = system.status == "done"
+    all_goals = bool(reached.all())
+    if system.status == "safe_stop":
+        outcome = "safe_stop"
+    elif done and all_goals and posture_ok:
+        outcome = "success"
+    else:
+        outcome = "failure"
+    if outcome == "success":
+        message = "every goal is reachable from the configuration(s) reached"
+    elif outcome == "failure":
+        missing = int((~reached).sum())
+        parts = []
+        if missing:
+            parts.append(f"{missing} of {task.n_goals} goals are out of reach from where the "
+                         "robot and the bed ended up")
+        if not posture_ok:
+            parts.append(f"the head rest is below {FEEDING_MIN_HEAD_REST_DEG:g} deg for feeding")
+        message = "; ".join(parts) or system.outcome_message
+    else:
+        message = system.outcome_message
+    he = system.head_estimate
+    return {
+        "task": spec.task, "room": spec.room, "person": spec.person,
+        "condition": spec.condition, "shift": {"x": spec.shift_x, "y": spec.shift_y},
+        "faults": dict(spec.faults), "seed": spec.seed,
+        "outcome": outcome, "success": outcome == "success",
+        "goals_reached": int(reached.sum()), "goals_total": int(task.n_goals),
+        "message": message,
+        "sim_seconds": round(world.time, 2), "wall_seconds": round(wall_s, 3),
+        "replans": system.replans,
+        "safety_violations": len(monitor.violations),
+        "violations": monitor.violations[:20],
+        "states": [{k: (round(v, 2) if isinstance(v, float) else v) for k, v in s.items()}
+                   for s in system.states],
+        "head_estimate": None if he is None else {"x": he[0], "y": he[1]},
+        "head_true": {"x": head_true[0], "y": head_true[1]},
+        "offsets_used": system.offsets_used,
+        "configs": [] if system.selection is None else system.selection.configs,
+        "achieved": achieved,
+    }
+
+
+def write_outputs(result: RunResult, out: Path, task) -> None:
+    """``result.json``, ``trace.jsonl``, ``pressure.png`` and ``final.png`` in ``out``."""
+    import json
+
+    from taskcentric.fileio import atomic_write_text
+
+    atomic_write_text(out / "result.json", json.dumps(result.record, indent=2, default=float))
+    result.system.trace.write_jsonl(out / "trace.jsonl")

@@ -1,0 +1,527 @@
+"""The bedside system: sensed state, plan, execution, RUN-STOP, and the user's commands.
+
+:class:`BedsideSystem` drives :class:`~taskcentric.bedside.devices.Devices` toward
+one task. Every control cycle (:meth:`BedsideSystem.step`) it
+
+1. handles the user's commands (start a task, Done, confirm, RUN-STOP, reset,
+   teleoperation);
+2. while RUN-STOP is latched, keeps every device stopped and does nothing else;
+3. otherwise ticks the running step of the plan (:mod:`taskcentric.bedside.actions`);
+   when a step ends it checks the step's PDDL effects against the sensed state
+   (:meth:`sensed_state`), and before a step starts, its preconditions. A failed
+   step, a failed check or a timeout updates the state and replans, at most
+   ``max_replans`` times; then the system stops safely with the last message.
+
+The planner is Unified Planning with Fast Downward on the ``adl`` domain
+(:mod:`taskcentric.bedside.planning`); each plan is validated before it runs.
+Everything that happens goes to :attr:`trace` with simulated and wall time, and
+:meth:`snapshot` gives the state a web page shows.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from taskcentric.bedside import planning as pl
+from taskcentric.bedside.actions import ARM_HOME, STEPS, Outcome, Step, task_area_pose
+from taskcentric.bedside.devices import Devices, Motion
+from taskcentric.bedside.log import Trace
+from taskcentric.errors import TaskcentricError
+
+MODEL = "autobed"
+CONDITIONS = ("full", "no_bed_movement", "no_position_estimation")
+TOO_CLOSE_M = 0.30  # base footprint closer than this to the bed: too close to start
+BASE_REACHED_M = 0.10
+BASE_REACHED_RAD = math.radians(10.0)
+TORSO_TOL = 0.01
+HOME_TOL = 0.15  # [rad] per joint
+_REACHED = {"move_robot": "base", "move_arm": "arm"}  # steps whose success is remembered
+
+
+@dataclass
+class Command:
+    """A user's command: ``kind`` (start, done, confirm, run_stop, reset, ...) and data."""
+
+    kind: str
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Selection:
+    """What TOC's lookup chose: configurations (result format) and the query."""
+
+    configs: list[dict[str, Any]]
+    query: dict[str, float]
+    distance: float
+    score: float | None = None
+
+
+class BedsideSystem:
+    """One robot, one bed, one person, one task at a time.
+
+    Args:
+        devices: the bed, mat and robot.
+        clock: the current time [s] (simulated time in simulation).
+        select: ``select(offsets) -> Selection``: TOC's online lookup for the task
+            and condition, queried with the estimated person offsets.
+        estimator: the head-position estimator (``reset()``, ``update(image)``,
+            ``estimate()`` -> bed-frame (x, y) or None).
+        head_to_offsets: ``(x, y) -> {"person/offset_x": ..., "person/offset_y": ...}``.
+        frame_world: ``(frame, offsets, bed_values) -> world_T_frame`` in the model the
+            system believes (the person where estimated), for the task-area reach.
+        bed_geometry: ``(x_min, x_max, y_half)`` of the bed's footprint in the world.
+        condition: full, no_bed_movement (the bed is not commanded) or
+            no_position_estimation (the person is assumed at the centre).
+        max_replans: replans before the system stops safely.
+    """
+
+    def __init__(
+        self,
+        devices: Devices,
+        clock: Callable[[], float],
+        *,
+        task: str,
+        select: Callable[[Mapping[str, float]], Selection],
+        estimator: Any,
+        head_to_offsets: Callable[[tuple[float, float]], dict[str, float]],
+        frame_world: Callable[[str, Mapping[str, float]], np.ndarray],
+        bed_geometry: tuple[float, float, float],
+        condition: str = "full",
+        arm: str = "left",
+        max_replans: int = 5,
+        planner: Callable[..., pl.Plan] = pl.plan,
+    ) -> None:
+        if condition not in CONDITIONS:
+            raise ValueError(condition)
+        self.devices = devices
+        self.robot = devices.robot
+        self.clock = clock
+        self.task_name = task
+        self._select = select
+        self.estimator = estimator
+        self._head_to_offsets = head_to_offsets
+        self._frame_world = frame_world
+        self.bed_geometry = bed_geometry
+        self.condition = condition
+        self.bed_movable = condition != "no_bed_movement"
+        self.arm_side = arm
+        self.max_replans = max_replans
+        self._planner = planner
+        self.trace = Trace(clock)
+        self.inbox: deque[Command] = deque()
+        self.latched = False
+        self.status = "idle"  # idle, running, paused, waiting, done, safe_stop
+        self.outcome_message = ""
+        self.plan: pl.Plan | None = None
+        self.step_index = 0
+        self.current: Step | None = None
+        self.replans = 0
+        self.states: list[dict[str, Any]] = []
+        self.selection: Selection | None = None
+        self.config_index = 0
+        self.done_configs: list[int] = []
+        self.head_estimate: tuple[float, float] | None = None
+        self.offsets_used: dict[str, float] | None = None
+        self.achieved: list[dict[str, Any]] = []  # per config: what the setup reached
+        self._last_tag_time = -math.inf
+        self._user_done = False
+        self._confirmation: bool | None = None
+        self._pending_question = ""
+        self._reached_flags: dict[tuple[str, int], bool] = {}
+        self.user_controls_head = False
+        self.handed_over = False
+        self.status_detail = ""
+        self.last_tag = None
+
+    # ================================================================ commands
+    def command(self, kind: str, **data: Any) -> None:
+        """Queue a user command; RUN-STOP is handled at once, not queued."""
+        if kind == "run_stop":
+            self._run_stop(str(data.get("source", "user")))
+            return
+        self.inbox.append(Command(kind, data))
+
+    def _run_stop(self, source: str) -> None:
+        if not self.latched:
+            self.trace.log("safety", event="run_stop", source=source)
+        self.latched = True
+        self._stop_everything()
+        if self.current is not None:
+            self.current.cancel()
+            self._end_state("stopped", "RUN-STOP")
+            self.current = None
+        if self.status in ("running", "waiting"):
+            self.status = "paused"
+
+    def _stop_everything(self) -> None:
+        d = self.devices
+        d.bed.stop()
+        r = self.robot
+        r.base.stop()
+        r.torso.stop()
+        r.head.stop()
+        for arm in r.arms.values():
+            arm.stop()
+
+    def _handle(self, c: Command) -> None:
+        self.trace.log("user", command=c.kind, **c.data)
+        if c.kind == "start":
+            self.start(str(c.data.get("task", self.task_name)))
+        elif c.kind == "done":
+            self._user_done = True
+        elif c.kind == "confirm":
+            self._confirmation = bool(c.data.get("yes", True))
+        elif c.kind == "reset":
+            if self.latched:
+                self.latched = False
+                self.trace.log("safety", event="reset")
+                if self.status == "paused":  # continue from what is sensed now, by a new plan
+                    self.status = "running"
+                    self._replan("RUN-STOP was reset", count=False)
+        elif c.kind == "undo":
+            self._stop_everything()
+            if self.current is not None:
+                self.current.cancel()
+                self._end_state("cancelled", "undo")
+                self.current = None
+            self.status = "idle"
+        elif c.kind == "teleop":
+            if not self.latched:
+                self._teleop(c.data)
+
+    def _teleop(self, d: Mapping[str, Any]) -> None:
+        dev = d.get("device")
+        r = self.robot
+        if dev == "head":
+            self.user_controls_head = True
+            r.head.set_pan_tilt(float(d["pan"]), float(d["tilt"]))
+        elif dev == "base":
+            r.base.velocity(float(d.get("vx", 0)), float(d.get("vy", 0)), float(d.get("wz", 0)))
+        elif dev == "arm":
+            r.arms[str(d.get("side", self.arm_side))].step(
+                tuple(d.get("translation", (0, 0, 0))), tuple(d.get("rotation", (0, 0, 0))))
+        elif dev == "torso":
+            r.torso.command(float(d["height"]))
+        elif dev == "bed":
+            self.devices.bed.command(height=d.get("height"), head_rest=d.get("head_rest"),
+                                     leg_rest=d.get("leg_rest"))
+
+    # ================================================================ the task
+    def start(self, task: str | None = None) -> None:
+        """Plan and begin the task (the web page's Start)."""
+        if self.latched:
+            self.trace.log("message", text="RUN-STOP is latched; reset it before starting")
+            return
+        self.task_name = task or self.task_name
+        self.status = "running"
+        self.replans = 0
+        self._new_plan("start")
+
+    def _new_plan(self, why: str) -> bool:
+        state = self.sensed_state()
+        try:
+            plan = self._planner(state, self.task_name, MODEL)
+            pl.validate(plan, state, self.task_name, MODEL)
+        except TaskcentricError as e:
+            self.trace.log("plan", ok=False, why=why, error=str(e), state=str(state))
+            return self._replan(f"planning failed: {e}")
+        self.plan = plan
+        self.step_index = 0
+        self.trace.log("plan", ok=True, why=why, state=str(state), steps=list(plan.names),
+                       planner_s=round(plan.time_s, 4))
+        return True
+
+    def _replan(self, reason: str, *, count: bool = True) -> bool:
+        if count:
+            self.replans += 1
+        if self.replans > self.max_replans:
+            self._safe_stop(f"{reason}; gave up after {self.max_replans} replans")
+            return False
+        self.trace.log("message", text=f"replanning: {reason}", replans=self.replans)
+        self.plan = None
+        return self._new_plan(reason)
+
+    def _safe_stop(self, message: str) -> None:
+        self._stop_everything()
+        if self.current is not None:
+            self.current.cancel()
+            self._end_state("failed", message)
+            self.current = None
+        self.status = "safe_stop"
+        self.outcome_message = message
+        self.trace.log("message", text=f"stopped safely: {message}")
+
+    # ================================================================ control cycle
+    def step(self, dt: float) -> None:
+        """One control cycle of the system (devices are ticked by their own loop)."""
+        while self.inbox:
+            self._handle(self.inbox.popleft())
+        self._sense()
+        if self.latched:
+            self._stop_everything()  # a latched RUN-STOP holds everything, every cycle
+            return
+        if self.status != "running" or self.plan is None:
+            return
+        if self.current is None:
+            self._begin_next()
+            if self.current is None:
+                return
+        step = self.current
+        step.elapsed += dt
+        try:
+            outcome = step.tick(dt)
+        except TaskcentricError as e:
+            outcome = Outcome(False, str(e))
+        if outcome is None and step.elapsed > step.timeout_s:
+            step.cancel()
+            outcome = Outcome(False, f"{step.name} timed out after {step.timeout_s:g} s")
+        if outcome is None:
+            self.status_detail = step.waiting_for
+            return
+        self._finish(step, outcome)
+
+    def _begin_next(self) -> None:
+        assert self.plan is not None
+        if self.step_index >= len(self.plan):
+            self._plan_complete()
+            return
+        action = self.plan.actions[self.step_index]
+        state = self.sensed_state()
+        missing = pl.unmet(action.pre, state)
+        if missing:
+            self._replan(f"before {action.name}, the sensed state lacks {missing}")
+            return
+        step = STEPS[action.name](self, action.args)
+        self.current = step
+        self.states.append({"name": action.name, "start_s": self.clock(), "end_s": None,
+                            "outcome": "running"})
+        self.trace.log("state", name=action.name, event="start", args=list(action.args))
+        step.start()
+
+    def _finish(self, step: Step, outcome: Outcome) -> None:
+        self.current = None
+        if outcome.ok and step.name in _REACHED:  # memory the sensed state needs
+            self.mark_reached(_REACHED[step.name])
+        if outcome.ok:
+            action = self.plan.actions[self.step_index]
+            state = self.sensed_state()
+            missing = pl.unmet(action.post, state)
+            if missing:
+                outcome = Outcome(False, f"{action.name} ended but the sensed state lacks "
+                                         f"{missing}")
+        self._end_state("succeeded" if outcome.ok else "failed", outcome.message)
+        if outcome.ok:
+            self.step_index += 1
+            return
+        self.outcome_message = outcome.message
+        self._replan(outcome.message)
+
+    def _end_state(self, how: str, message: str) -> None:
+        if self.states and self.states[-1]["end_s"] is None:
+            self.states[-1].update(end_s=self.clock(), outcome=how)
+            self.trace.log("state", name=self.states[-1]["name"], event="end", outcome=how,
+                           message=message)
+
+    def _plan_complete(self) -> None:
+        """The plan ran: the task is done for this configuration; the next one, if any."""
+        self.done_configs.append(self.config_index)
+        n = len(self.selection.configs) if self.selection else 1
+        if self.config_index + 1 < n:
+            self.config_index += 1
+            self.handed_over = False
+            self.trace.log("message", text=f"configuration {self.config_index + 1} of {n}")
+            self._new_plan("next configuration")
+            return
+        self.status = "done"
+        self.trace.log("message", text="task completed")
+
+    # ================================================================ sensing
+    def _sense(self) -> None:
+        det = self.robot.tag_detector.detect()
+        if det is not None:
+            self._last_tag_time = self.clock()
+            self.last_tag = det
+
+    def tag_seen_recently(self, within_s: float) -> bool:
+        return self.clock() - self._last_tag_time <= within_s + 1e-9
+
+    def sensed_state(self) -> pl.State:
+        """The PDDL atoms that the devices' readings make true now."""
+        t, m = self.task_name, MODEL
+        atoms: list[tuple[str, ...]] = []
+        if self.tag_seen_recently(10.0):
+            atoms.append(("found-tag", m))
+        head = self.robot.head
+        if getattr(head, "tracking", False) and self.tag_seen_recently(1.0):
+            atoms.append(("is-tracking-tag", m))
+        occupied = self.devices.mat.occupied()
+        if occupied:
+            atoms.append(("occupied", m))
+            if self.head_estimate is not None:
+                atoms.append(("head-registered", m))
+        if self.too_close():
+            atoms.append(("too-close", m))
+        if self.selection is not None:
+            atoms.append(("base-selected", t, m))
+            c = self.selected_config()
+            if self._bed_configured(c):
+                atoms.append(("configured", "bed", t, m))
+            if abs(self.robot.torso.state.position[0] - c["torso"]) <= TORSO_TOL:
+                atoms.append(("configured", "spine", t, m))
+            if self._base_at_goal(c) and self._reached_flags.get(("base", self.config_index)):
+                atoms.append(("base-reached", t, m))
+        if self._arm_home():
+            atoms.append(("arm-home", t, m))
+        if self._reached_flags.get(("arm", self.config_index)):
+            atoms.append(("arm-reached", t, m))
+        n = len(self.selection.configs) if self.selection else 1
+        if self.selection is not None and len(self.done_configs) >= n:
+            atoms.append(("task-completed", t, m))
+        return pl.State(atoms)
+
+    def too_close(self) -> bool:
+        x, y, _ = self.robot.base.state.pose
+        x0, x1, half = self.bed_geometry
+        dx = max(x0 - x, 0.0, x - x1)
+        dy = max(abs(y) - half, 0.0)
+        near = math.hypot(dx, dy) < TOO_CLOSE_M + 0.35  # 0.35: half the base's footprint
+        at_goal = self.selection is not None and self._base_at_goal(self.selected_config())
+        return near and not at_goal
+
+    def _bed_configured(self, c: Mapping[str, Any]) -> bool:
+        if not c.get("bed") or not self.bed_movable:
+            return True
+        from taskcentric.bedside.sim.bed import DEADBAND
+
+        s = self.devices.bed.state
+        return (abs(s.height - c["bed"]["height"]) <= DEADBAND["height"] + 0.005 and
+                abs(s.head_rest - math.radians(c["bed"]["head_rest_deg"]))
+                <= DEADBAND["head_rest"] + math.radians(1.0))
+
+    def _base_at_goal(self, c: Mapping[str, Any]) -> bool:
+        x, y, th = self.robot.base.state.pose
+        b = c["base"]
+        dth = (th - b["theta"] + math.pi) % (2 * math.pi) - math.pi
+        return math.hypot(x - b["x"], y - b["y"]) <= BASE_REACHED_M and abs(dth) <= BASE_REACHED_RAD
+
+    def _arm_home(self) -> bool:
+        arm = self.robot.arms[self.arm_side]
+        q = np.array(arm.state.q)
+        home = np.array(self.home_q(self.arm_side))
+        d = np.abs((q - home + np.pi) % (2 * np.pi) - np.pi)
+        return bool(np.all(d <= HOME_TOL))
+
+    # ================================================================ used by the steps
+    def home_q(self, side: str) -> tuple[float, ...]:
+        return tuple(getattr(self.robot.arms[side], "home", ARM_HOME[side]))
+
+    def collect_head_estimate(self) -> tuple[float, float] | None:
+        img = self.devices.mat.read()
+        if img is None:
+            return None
+        self.estimator.update(img)
+        est = self.estimator.estimate()
+        if est is None:
+            return None
+        self.head_estimate = (float(est[0]), float(est[1]))
+        self.trace.log("message", text="head registered", head_estimate=self.head_estimate)
+        return self.head_estimate
+
+    def select_configs(self) -> Outcome:
+        if self.head_estimate is None:
+            return Outcome(False, "no head position to select configurations for")
+        if self.condition == "no_position_estimation":
+            offsets = {"person/offset_x": 0.0, "person/offset_y": 0.0}
+        else:
+            offsets = self._head_to_offsets(self.head_estimate)
+        try:
+            sel = self._select(offsets)
+        except TaskcentricError as e:
+            return Outcome(False, f"no configuration for this position: {e}")
+        if not sel.configs:
+            return Outcome(False, "TOC's lookup has no configuration for this task")
+        # the original picked the configuration closest to the robot first
+        x, y, _ = self.robot.base.state.pose
+        order = sorted(range(len(sel.configs)), key=lambda i: math.hypot(
+            sel.configs[i]["base"]["x"] - x, sel.configs[i]["base"]["y"] - y))
+        sel = Selection([sel.configs[i] for i in order], sel.query, sel.distance, sel.score)
+        self.selection = sel
+        self.offsets_used = dict(offsets)
+        self.trace.log("message", text="configurations selected", query=sel.query,
+                       configs=sel.configs, distance=sel.distance)
+        return Outcome(True)
+
+    def selected_config(self) -> dict[str, Any]:
+        assert self.selection is not None
+        return self.selection.configs[self.config_index]
+
+    def bed_moves_under_person(self) -> bool:
+        c = self.selected_config()
+        if not c.get("bed") or not self.bed_movable:
+            return False
+        return not self._bed_configured(c)
+
+    def ask_confirmation(self, question: str) -> None:
+        self._confirmation = None
+        self._pending_question = question
+        self.trace.log("message", text=question, needs="confirmation")
+
+    def take_confirmation(self) -> bool | None:
+        a = self._confirmation
+        if a is not None:
+            self._confirmation = None
+            self._pending_question = ""
+        return a
+
+    def take_user_done(self) -> bool:
+        done, self._user_done = self._user_done, False
+        return done
+
+    def task_area_goal(self) -> np.ndarray:
+        from taskcentric.bedside.actions import TASK_AREA
+
+        frame = TASK_AREA[self.task_name][0]
+        bed = self.devices.bed.state
+        offsets = dict(self.offsets_used or {})
+        W = self._frame_world(frame, {**offsets, "bed/height": bed.height,
+                                      "bed/head_rest": bed.head_rest})
+        return task_area_pose(W, self.task_name)
+
+    def mark_reached(self, what: str) -> None:
+        self._reached_flags[(what, self.config_index)] = True
+
+    def handover(self) -> None:
+        """Control passes to the user: record what the autonomous setup reached."""
+        self.handed_over = True
+        self.achieved.append({"config_index": self.config_index, "time_s": self.clock()})
+        self.trace.log("message", text="control passes to the user", config=self.config_index)
+
+    # ================================================================ the stream
+    def snapshot(self) -> dict[str, Any]:
+        """What a web page shows: status, plan with the current step, waiting for, devices."""
+        plan = [] if self.plan is None else list(self.plan.names)
+        cur = self.current
+        bed = self.devices.bed.state
+        return {
+            "time_s": self.clock(), "status": self.status, "latched": self.latched,
+            "task": self.task_name, "plan": plan, "step_index": self.step_index,
+            "step": None if cur is None else cur.name,
+            "help": None if cur is None else cur.help,
+            "waiting_for": None if cur is None else (cur.waiting_for or None),
+            "question": self._pending_question or None,
+            "replans": self.replans, "message": self.outcome_message,
+            "bed": {"height": bed.height, "head_rest_deg": math.degrees(bed.head_rest),
+                    "leg_rest_deg": math.degrees(bed.leg_rest), "motion": bed.motion.value},
+            "occupied": self.devices.mat.occupied(),
+            "head_estimate": self.head_estimate,
+            "base": list(self.robot.base.state.pose),
+        }
+
+
+__all__ = ["BedsideSystem", "Command", "Selection", "CONDITIONS", "MODEL", "Motion"]
