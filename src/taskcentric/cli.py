@@ -1,7 +1,11 @@
 """The ``taskcentric`` command: one entry point with subcommands.
 
 User mistakes (unknown names, bad values, unreadable files) end with exit code
-2 and one line naming the input, what is wrong and what would be valid.
+2 and one line naming the input, what is wrong and what would be valid. Every
+argument is checked before the work starts (:mod:`taskcentric.cli_args`), so a
+search never runs for a minute and then fails on a flag. Exit codes: 0 done,
+1 a sweep with failed samples, 2 a mistake in the input or an unwritable output,
+3 an internal error (a bug), 130 interrupted, 141 stdout closed early (``| head``).
 """
 
 from __future__ import annotations
@@ -11,17 +15,20 @@ import json
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
 
 from taskcentric import __version__  # noqa: E402
-from taskcentric.errors import InvalidInputError, TaskcentricError  # noqa: E402
+from taskcentric import cli_args as ca  # noqa: E402
+from taskcentric.errors import InvalidInputError, ModelFileError, TaskcentricError  # noqa: E402
 from taskcentric.evaluation.methods import METHODS  # noqa: E402
 from taskcentric.toc import EFFORT_NAMES, ROBUST_SAMPLES, TOC_METHODS  # noqa: E402
 
 ARMS = ("left", "right")
+SEED_HELP = f"random seed, a whole number in [0, {ca.SEED_MAX}] (default 0)"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -32,14 +39,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def _floats(text: str, n: int, name: str) -> np.ndarray:
-    parts = [p for p in text.replace(" ", "").split(",") if p != ""]
-    try:
-        vals = np.array([float(p) for p in parts])
-    except ValueError:
-        raise InvalidInputError(name, text, f"{n} comma-separated numbers") from None
-    if vals.shape != (n,) or not np.all(np.isfinite(vals)):
-        raise InvalidInputError(name, text, f"{n} comma-separated finite numbers")
-    return vals
+    return np.array(ca.floats(text, n, name))
 
 
 def _torso(robot, value: float) -> float:
@@ -47,6 +47,44 @@ def _torso(robot, value: float) -> float:
     if not lo <= value <= hi:
         raise InvalidInputError("--torso", value, f"a torso height in [{lo}, {hi}] m")
     return value
+
+
+def _robot(name: str):
+    from taskcentric.models.robot import load_robot
+
+    try:
+        return load_robot(name)
+    except TaskcentricError as e:
+        raise ca.relabel(e, {"--robot": name}) from None
+
+
+def _task(args: argparse.Namespace):
+    """The task of ``--task`` or ``--task-file``; an unknown name names the flag."""
+    from taskcentric.tasks import load_task
+
+    try:
+        return load_task(args.task_file or args.task)
+    except TaskcentricError as e:
+        raise ca.relabel(e, {"--task": args.task}) from None
+
+
+def _scene(room: str, person: str, robot: str = "pr2", variant: str = "optimization", *,
+           room_flag: str = "--env"):
+    """The scene of user-named files; an unknown name names its flag, MuJoCo's
+    compiler errors name the files."""
+    import mujoco
+
+    from taskcentric.models.scene import Scene
+
+    try:
+        return Scene(room, person, robot, variant=variant)  # type: ignore[arg-type]
+    except TaskcentricError as e:
+        raise ca.relabel(e, {room_flag: room, "--person": person, "--robot": robot}) from None
+    except (ValueError, mujoco.FatalError) as e:  # raised by MjSpec.compile
+        why = " ".join(str(e).split())
+        raise ModelFileError(
+            f"{room} + {person} + {robot}", f"MuJoCo cannot build this scene: {why}"
+        ) from None
 
 
 def _print(obj: object, as_json: bool) -> None:
@@ -61,12 +99,13 @@ def _print(obj: object, as_json: bool) -> None:
 
 
 def cmd_fk(args: argparse.Namespace) -> int:
-    from taskcentric.models.robot import ArmKinematics, load_robot
+    from taskcentric.models.robot import ArmKinematics
     from taskcentric.spatial import matrix_to_quat_xyzw
 
-    robot = load_robot(args.robot)
+    robot = _robot(args.robot)
     kin = ArmKinematics(robot, args.arm)
     q = _floats(args.q, kin.n_joints, "--q")
+    ca.check_joints(q, robot.arm(args.arm).joints)
     T = kin.fk(_torso(robot, args.torso), q[None])[0]
     out = {
         "frame": "base_link",
@@ -79,10 +118,10 @@ def cmd_fk(args: argparse.Namespace) -> int:
 
 def cmd_ik(args: argparse.Namespace) -> int:
     from taskcentric.kinematics.solvers import make_solver
-    from taskcentric.models.robot import ArmKinematics, load_robot
+    from taskcentric.models.robot import ArmKinematics
     from taskcentric.spatial import make_transform, quat_xyzw_to_matrix, rotation_angle
 
-    robot = load_robot(args.robot)
+    robot = _robot(args.robot)
     kin = ArmKinematics(robot, args.arm)
     p = _floats(args.position, 3, "--position")
     quat = _floats(args.quaternion, 4, "--quaternion")
@@ -90,8 +129,6 @@ def cmd_ik(args: argparse.Namespace) -> int:
         raise InvalidInputError(
             "--quaternion", args.quaternion, "a non-zero quaternion qx,qy,qz,qw"
         )
-    if not 0.0 < args.step <= 1.0:
-        raise InvalidInputError("--step", args.step, "a sweep step in (0, 1] rad")
     torso = _torso(robot, args.torso)
     T = make_transform(p, quat_xyzw_to_matrix(quat / np.linalg.norm(quat)))
     backend = {"analytic": robot.ik_backend, "ikfast": "ikfast"}[args.backend]
@@ -176,18 +213,25 @@ def cmd_rooms_list(args: argparse.Namespace) -> int:
 
 
 def _scene_from_args(args: argparse.Namespace, variant: str):
-    from taskcentric.models.scene import Scene
-
-    room = args.env_file or args.env
-    person = args.person_file or args.person
-    return Scene(room, person, args.robot, variant=variant)
+    return _scene(args.env_file or args.env, args.person_file or args.person, args.robot,
+                  variant)
 
 
 def _base_values(args: argparse.Namespace, scene) -> dict[str, float]:
     vals: dict[str, float] = {}
     if args.base is not None:
-        x, y, th = _floats(args.base, 3, "--base")
-        vals.update(base_x=x, base_y=y, base_theta=th)
+        xyz = _floats(args.base, 3, "--base")
+        for name, v in zip(("base_x", "base_y", "base_theta"), xyz):
+            lo, hi = scene.parameters[name].bounds
+            if not lo - 1e-9 <= v <= hi + 1e-9:
+                unit = "rad" if name == "base_theta" else "m"
+                hint = " (theta is in radians)" if name == "base_theta" else ""
+                raise InvalidInputError(
+                    f"--base {name.removeprefix('base_')}", float(v),
+                    f"a value within the range of room {scene.room.name!r}, "
+                    f"[{lo:.4g}, {hi:.4g}] {unit}{hint}"
+                )
+            vals[name] = float(v)
     else:  # beside the person, facing them
         head = scene.world_T_frame("head")[:3, 3]
         side = 1.0 if scene.room.person_support == "wheelchair" else -1.0
@@ -196,30 +240,32 @@ def _base_values(args: argparse.Namespace, scene) -> dict[str, float]:
         )
     if args.torso is not None:
         vals["torso"] = _torso(scene.robot, args.torso)
+    given: set[str] = set()
     for item in args.set or []:
         if "=" not in item:
             raise InvalidInputError("--set", item, "NAME=VALUE, e.g. bed/head_rest=0.6")
-        k, v = item.split("=", 1)
-        try:
-            vals[k] = float(v)
-        except ValueError:
-            raise InvalidInputError(f"--set {k}", v, "a number") from None
+        k, v = (t.strip() for t in item.split("=", 1))
+        also = ("--set" if k in given else
+                "--base" if k in ("base_x", "base_y", "base_theta") and args.base is not None else
+                "--torso" if k == "torso" and args.torso is not None else None)
+        if also:
+            raise InvalidInputError("--set", item, f"{k} given once (it is also set by {also})")
+        given.add(k)
+        vals[k] = ca.parameter_value(scene, k, v)
     return vals
 
 
 def cmd_scene_render(args: argparse.Namespace) -> int:
     from taskcentric.models.render import render_scene
-    from taskcentric.tasks import load_task
 
+    out = ca.png_path(args.out)
+    task = _task(args) if (args.task or args.task_file) else None
     scene = _scene_from_args(args, args.variant)
-    task = load_task(args.task_file or args.task) if (args.task or args.task_file) else None
     scene.configure(_base_values(args, scene), arm=task.arm if task else None)
     goals = scene.goals_world(task) if task else None
     title = f"{scene.room.name}: {task.title}" if task else scene.room.name
-    render_scene(
-        scene, args.out, goals_world=goals, width=args.width, height=args.height, title=title
-    )
-    print(f"wrote {args.out}")
+    render_scene(scene, out, goals_world=goals, width=args.width, height=args.height, title=title)
+    print(f"wrote {out}")
     return 0
 
 
@@ -250,29 +296,10 @@ def cmd_scene_info(args: argparse.Namespace) -> int:
 # ---------------------------------------------------------------------------- toc
 
 
-def _parse_bounds(items: list[str] | None, degrees: bool) -> dict[str, tuple[float, float]]:
-    out: dict[str, tuple[float, float]] = {}
-    flag = "--bound-deg" if degrees else "--bound"
-    for item in items or []:
-        if "=" not in item:
-            raise InvalidInputError(flag, item, "NAME=LO,HI, e.g. bed/head_rest=55,75 (degrees)"
-                                    if degrees else "NAME=LO,HI, e.g. base_y=-1.7,0")
-        name, rng = item.split("=", 1)
-        lo, hi = _floats(rng, 2, f"{flag} {name}")
-        if lo > hi:
-            raise InvalidInputError(f"{flag} {name}", rng, "LO <= HI")
-        out[name] = (float(np.radians(lo)), float(np.radians(hi))) if degrees else (lo, hi)
-    return out
+def _out_dir(path: str, flag: str = "--out") -> Path:
+    from taskcentric.fileio import output_dir
 
-
-def _out_dir(path: str):
-    from pathlib import Path
-
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise InvalidInputError("--out", path, "a directory (it exists as a file)")
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    return output_dir(path, flag)
 
 
 def _describe(c: dict) -> str:
@@ -287,26 +314,23 @@ def _describe(c: dict) -> str:
 
 def cmd_toc_optimize(args: argparse.Namespace) -> int:
     from taskcentric.progress import Progress
-    from taskcentric.toc.api import make_scene, optimize
+    from taskcentric.toc.api import optimize
     from taskcentric.toc.result import write_result
 
-    if args.max_configs not in (1, 2):
-        raise InvalidInputError("--max-configs", args.max_configs, "1 or 2")
-    if args.robust_samples < 2:
-        raise InvalidInputError("--robust-samples", args.robust_samples,
-                                "a number of draws >= 2")
-    out = _out_dir(args.out)
-    bounds = {**_parse_bounds(args.bound, False), **_parse_bounds(args.bound_deg, True)}
     task = args.task_file or args.task
     env = args.env_file or args.env
     person = args.person_file or args.person
-    scene = make_scene(env, person)  # validates the room and person before the search
+    spec = _task(args)  # the task, room, person and bounds before the search
+    scene = _scene(env, person)
+    exact = _scene(env, person, variant="exact")
+    bounds = ca.parse_bounds(scene, args.bound, args.bound_deg, spec.constraints)
+    out = _out_dir(args.out)
     bar = Progress(None, f"toc {args.task if not args.task_file else task}", enabled=not args.quiet)
     result = optimize(task, env, person=person, budget=args.budget, seed=args.seed,
                       max_configs=args.max_configs, arm=args.arm, bounds=bounds,
                       progress=lambda n, label: bar.update(n, label), scene=scene,
                       method=args.method, robust_samples=args.robust_samples,
-                      error_model=args.error_model, effort=args.effort)
+                      error_model=args.error_model, effort=args.effort, exact_scene=exact)
     bar.close()
     write_result(out / "result.json", result)
     print(f"{result['task']} in {result['env']}: score {result['score']:.4f}, reachability "
@@ -386,19 +410,33 @@ def success_sentence(mc, result: dict, error_model: str) -> str:
 
 def cmd_toc_compare(args: argparse.Namespace) -> int:
     """The design application (dissertation 2.5.1): one task optimized in several rooms."""
+    from taskcentric.fileio import atomic_write_text
     from taskcentric.toc.api import evaluate, optimize
     from taskcentric.toc.result import write_result
 
+    envs = ca.name_list(args.envs, "--envs", what="a room", at_least=2,
+                        example="bed,bed_no_wall")
+    task = args.task_file or args.task
+    person = args.person_file or args.person
+    spec = _task(args)
+    folders = {env: env.replace("/", "_").replace("\\", "_").removesuffix(".yaml")
+               for env in envs}
+    for env, folder in folders.items():
+        twin = next((e for e, f in folders.items() if f == folder and e != env), None)
+        if twin is not None or folder in ("", ".", ".."):
+            raise InvalidInputError("--envs", args.envs, f"rooms with distinct names ({env!r} "
+                                    f"and {twin!r} would share the folder {folder!r})"
+                                    if twin else "room names or files")
+    scenes = {env: (_scene(env, person, room_flag="--envs"),
+                    _scene(env, person, variant="exact", room_flag="--envs")) for env in envs}
     out = _out_dir(args.out)
-    envs = [e for e in args.envs.split(",") if e]
-    if len(envs) < 2:
-        raise InvalidInputError("--envs", args.envs, "two or more rooms, comma separated")
     rows = []
     for env in envs:
-        result = optimize(args.task_file or args.task, env, person=args.person_file or args.person,
-                          budget=args.budget, seed=args.seed, max_configs=args.max_configs,
-                          method=args.method)
-        d = _out_dir(str(out / env.replace("/", "_").removesuffix(".yaml")))
+        scene, exact = scenes[env]
+        result = optimize(task, env, person=person, budget=args.budget, seed=args.seed,
+                          max_configs=args.max_configs, method=args.method, scene=scene,
+                          exact_scene=exact)
+        d = _out_dir(str(out / folders[env]))
         write_result(d / "result.json", result)
         mc = evaluate(result, trials=args.trials, seed=args.seed)
         rows.append({"env": result["env"], "n_configs": result["n_configs"],
@@ -412,21 +450,33 @@ def cmd_toc_compare(args: argparse.Namespace) -> int:
                      f"{r['reachability']:.3f} | {r['manipulability']:.3f} | "
                      f"{100 * r['success_rate']:.1f} % | {100 * r['accuracy_mean']:.1f} % |")
     table = "\n".join(lines)
-    (out / "compare.md").write_text(f"# {args.task}: rooms compared\n\n{table}\n")
-    (out / "compare.json").write_text(json.dumps(rows, indent=2))
+    atomic_write_text(out / "compare.md", f"# {spec.name}: rooms compared\n\n{table}\n")
+    atomic_write_text(out / "compare.json", json.dumps(rows, indent=2))
     print(table)
     return 0
 
 
 def cmd_reproduce_chapter2(args: argparse.Namespace) -> int:
-    from taskcentric.evaluation.study import run_study
+    from taskcentric.evaluation.study import run_study, study_pairs
+    from taskcentric.models.room import load_room
     from taskcentric.progress import Progress
+    from taskcentric.tasks import list_tasks
 
-    envs = [e for e in args.envs.split(",") if e]
-    tasks = [t for t in args.tasks.split(",") if t] if args.tasks else None
-    methods = [m for m in args.methods.split(",") if m]
-    if args.workers < 1:
-        raise InvalidInputError("--workers", args.workers, "1 or more")
+    envs = ca.name_list(args.envs, "--envs", what="a room", example="bed,wheelchair")
+    tasks = (None if args.tasks is None else
+             ca.name_list(args.tasks, "--tasks", choices=list_tasks(), what="a task"))
+    methods = ca.name_list(args.methods, "--methods", choices=METHODS, what="a method")
+    if "toc" not in methods:
+        raise InvalidInputError("--methods", args.methods, "a list that includes toc")
+    for env in envs:
+        try:
+            load_room(env)  # an unknown room names the valid ones
+        except TaskcentricError as e:
+            raise ca.relabel(e, {"--envs": env}) from None
+    if not study_pairs(envs, tasks):
+        raise InvalidInputError("--tasks", args.tasks, f"a task done in {', '.join(envs)} "
+                                "(cleaning_legs is not a wheelchair task)")
+    _out_dir(args.out)
     bar = Progress(None, "chapter 2 study")
     res = run_study(args.out, envs=envs, tasks=tasks, methods=methods, budget=args.budget,
                     trials=args.trials, seed=args.seed, workers=args.workers,
@@ -444,10 +494,20 @@ def cmd_reproduce_chapter2(args: argparse.Namespace) -> int:
 
 
 def _room_person_args(sp: argparse.ArgumentParser) -> None:
-    sp.add_argument("--env", default="bed", help="room (bed, bed_fixed, bed_no_wall, wheelchair)")
-    sp.add_argument("--env-file", help="a room file instead of --env")
-    sp.add_argument("--person", default="male_50th", help="built-in person (male_50th, ...)")
-    sp.add_argument("--person-file", help="a person file instead of --person")
+    room = sp.add_mutually_exclusive_group()
+    room.add_argument("--env", default="bed", type=ca.path_arg,
+                      help="room (bed, bed_fixed, bed_no_wall, wheelchair)")
+    room.add_argument("--env-file", type=ca.path_arg, help="a room file instead of --env")
+    who = sp.add_mutually_exclusive_group()
+    who.add_argument("--person", default="male_50th", type=ca.path_arg,
+                     help="built-in person (male_50th, ...)")
+    who.add_argument("--person-file", type=ca.path_arg, help="a person file instead of --person")
+
+
+def _task_args(sp: argparse.ArgumentParser, default: str | None, help: str) -> None:
+    task = sp.add_mutually_exclusive_group()
+    task.add_argument("--task", default=default, type=ca.path_arg, help=help)
+    task.add_argument("--task-file", type=ca.path_arg, help="a task file instead of --task")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -457,7 +517,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     fk = sub.add_parser("fk", help="gripper tool frame pose in base_link for joint values")
     fk.add_argument("--arm", choices=ARMS, default="left")
-    fk.add_argument("--torso", type=float, default=0.0, help="torso height [m]")
+    fk.add_argument("--torso", type=ca.finite_arg, default=0.0, help="torso height [m]")
     fk.add_argument("--q", required=True, help="7 joint values q1,...,q7 [rad]")
     fk.add_argument("--robot", default="pr2", help="robot name or file")
     fk.add_argument("--json", action="store_true")
@@ -465,11 +525,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     ik = sub.add_parser("ik", help="every IK solution within the soft limits")
     ik.add_argument("--arm", choices=ARMS, default="left")
-    ik.add_argument("--torso", type=float, default=0.0, help="torso height [m]")
+    ik.add_argument("--torso", type=ca.finite_arg, default=0.0, help="torso height [m]")
     ik.add_argument("--position", required=True, help="x,y,z in base_link [m]")
     ik.add_argument("--quaternion", required=True, help="qx,qy,qz,qw")
     ik.add_argument("--backend", choices=("analytic", "ikfast"), default="analytic")
-    ik.add_argument("--step", type=float, default=0.1, help="redundant-joint sweep step [rad]")
+    ik.add_argument("--step", type=ca.float_in(0.001, 1.0, "a sweep step [rad]"), default=0.1,
+                    help="redundant-joint sweep step [rad], 0.001..1")
     ik.add_argument("--robot", default="pr2", help="robot name or file")
     ik.add_argument("--json", action="store_true")
     ik.set_defaults(func=cmd_ik)
@@ -497,31 +558,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     sr = ssub.add_parser("render", help="render the scene offscreen to a PNG")
     scene_args(sr)
-    sr.add_argument("--task", help="draw this task's goal poses")
-    sr.add_argument("--task-file", help="a task file instead of --task")
+    _task_args(sr, None, "draw this task's goal poses")
     sr.add_argument("--base", help="robot base x,y,theta [m, m, rad]")
-    sr.add_argument("--torso", type=float)
+    sr.add_argument("--torso", type=ca.finite_arg, help="torso height [m]")
     sr.add_argument(
         "--set",
         action="append",
         metavar="NAME=VALUE",
         help="any scene parameter, e.g. bed/head_rest=0.7",
     )
-    sr.add_argument("--width", type=int, default=1200)
-    sr.add_argument("--height", type=int, default=900)
-    sr.add_argument("--out", required=True, help="PNG file to write")
+    sr.add_argument("--width", type=ca.pixels_arg, default=1200, help="16..4096 pixels")
+    sr.add_argument("--height", type=ca.pixels_arg, default=900, help="16..4096 pixels")
+    sr.add_argument("--out", required=True, help="PNG file to write (ends in .png)")
     sr.set_defaults(func=cmd_scene_render)
 
     toc = sub.add_parser("toc", help="task-centric optimization of configurations")
     tsub2 = toc.add_subparsers(dest="toc_command", required=True, parser_class=_Parser)
 
     def task_args(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("--task", default="wiping_mouth", help="built-in task name")
-        sp.add_argument("--task-file", help="a task file instead of --task")
+        _task_args(sp, "wiping_mouth", "built-in task name")
         _room_person_args(sp)
         sp.add_argument("--budget", choices=("quick", "paper"), default="paper")
-        sp.add_argument("--max-configs", type=int, default=2, help="1 or 2")
-        sp.add_argument("--seed", type=int, default=0)
+        sp.add_argument("--max-configs", type=ca.max_configs_arg, default=2, help="1 or 2")
+        sp.add_argument("--seed", type=ca.seed_arg, default=0, help=SEED_HELP)
         sp.add_argument("--method", choices=TOC_METHODS, default=TOC_METHODS[0],
                         help="toc_robust (default): chosen for success under the room's error "
                              "model on the exact models; toc: the dissertation's objective alone")
@@ -533,7 +592,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="narrow a parameter's bounds [m, rad], e.g. base_y=-1.7,0")
     to.add_argument("--bound-deg", action="append", metavar="NAME=LO,HI",
                     help="the same in degrees, e.g. bed/head_rest=55,75")
-    to.add_argument("--robust-samples", type=int, default=ROBUST_SAMPLES, metavar="K",
+    to.add_argument("--robust-samples", type=ca.robust_samples_arg, default=ROBUST_SAMPLES,
+                    metavar="K",
                     help="toc_robust: draws of the error model that screen and refine the "
                          f"candidates (default {ROBUST_SAMPLES}; the choice among the finalists "
                          "is made on 128 held-out draws)")
@@ -546,13 +606,14 @@ def build_parser() -> argparse.ArgumentParser:
                          "hard tasks and lifts some of them (see the README)")
     to.add_argument("--no-figures", action="store_true", help="skip configs.png/score_map.png")
     to.add_argument("--quiet", action="store_true", help="no progress line")
-    to.add_argument("--out", required=True, help="directory for result.json and figures")
+    to.add_argument("--out", required=True, type=ca.path_arg,
+                    help="directory for result.json and figures")
     to.set_defaults(func=cmd_toc_optimize)
 
     te = tsub2.add_parser("evaluate", help="Monte Carlo success of a result")
-    te.add_argument("--result", required=True, help="a result.json")
-    te.add_argument("--trials", type=int, default=200)
-    te.add_argument("--seed", type=int, default=0)
+    te.add_argument("--result", required=True, type=ca.path_arg, help="a result.json")
+    te.add_argument("--trials", type=ca.trials_arg, default=200, help="1..1000000")
+    te.add_argument("--seed", type=ca.seed_arg, default=0, help=SEED_HELP)
     te.add_argument("--error-model", choices=("dissertation", "original_code"),
                     default="dissertation",
                     help="the error model as the dissertation states it (default), or as the "
@@ -563,8 +624,8 @@ def build_parser() -> argparse.ArgumentParser:
     tc = tsub2.add_parser("compare", help="one task optimized in several rooms, side by side")
     task_args(tc)
     tc.add_argument("--envs", default="bed,bed_no_wall", help="rooms, comma separated")
-    tc.add_argument("--trials", type=int, default=200)
-    tc.add_argument("--out", required=True)
+    tc.add_argument("--trials", type=ca.trials_arg, default=200, help="1..1000000")
+    tc.add_argument("--out", required=True, type=ca.path_arg, help="directory for the results")
     tc.set_defaults(func=cmd_toc_compare)
 
     try:  # the offline sweep and lookup (toc build, toc query)
@@ -584,31 +645,101 @@ def build_parser() -> argparse.ArgumentParser:
     c2.add_argument("--envs", default="bed,wheelchair", help="comma-separated rooms")
     c2.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma-separated methods, toc among them (default: {','.join(METHODS)})")
-    c2.add_argument("--trials", type=int, default=200, help="Monte Carlo trials per method")
-    c2.add_argument("--seed", type=int, default=0)
-    c2.add_argument("--workers", type=int, default=1, help="local worker processes")
-    c2.add_argument("--scheduler", help="a Dask scheduler, tcp://HOST:PORT")
-    c2.add_argument("--out", required=True)
+    c2.add_argument("--trials", type=ca.trials_arg, default=200,
+                    help="Monte Carlo trials per method (1..1000000)")
+    c2.add_argument("--seed", type=ca.seed_arg, default=0, help=SEED_HELP)
+    where = c2.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=ca.workers_arg, default=1,
+                       help="local worker processes (1..256)")
+    where.add_argument("--scheduler", type=ca.path_arg, help="a Dask scheduler, tcp://HOST:PORT")
+    c2.add_argument("--out", required=True, type=ca.path_arg, help="directory for the study")
     c2.set_defaults(func=cmd_reproduce_chapter2)
 
     si = ssub.add_parser("info", help="the scene's parameter map")
     scene_args(si)
     si.add_argument("--json", action="store_true")
     si.set_defaults(func=cmd_scene_info)
+
+    sch = sub.add_parser("schema", help="JSON Schemas of the file formats, for editors")
+    schsub = sch.add_subparsers(dest="schema_command", required=True, parser_class=_Parser)
+    se = schsub.add_parser("export", help="write <format>.schema.json for every file format")
+    se.add_argument("--out", required=True, help="directory to write the schemas into")
+    se.set_defaults(func=cmd_schema_export)
     return p
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
+def cmd_schema_export(args: argparse.Namespace) -> int:
+    from taskcentric.schemas import export_json_schemas
+
+    paths = export_json_schemas(args.out)
+    print(f"wrote {len(paths)} JSON Schemas to {args.out}: "
+          + ", ".join(p.name for p in paths))
+    return 0
+
+
+def _one_line(text: str, limit: int = 400) -> str:
+    line = " ".join(str(text).split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def _os_error(e: OSError) -> str:
+    """An OSError as ``path: why`` (or ``why`` when it names no path)."""
+    why = e.strerror or str(e) or type(e).__name__
+    if e.filename is None:
+        return why
+    where = os.fsdecode(e.filename)
+    if e.filename2 is not None:
+        where += f" -> {os.fsdecode(e.filename2)}"
+    return f"{where}: {why}"
+
+
+def _stdout_to_devnull() -> None:
+    """After a broken pipe: let the interpreter's last flush of stdout go nowhere."""
     try:
-        return int(args.func(args) or 0)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):  # stdout without a file descriptor
+        pass
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run one command; returns the exit code (see the module docstring)."""
+    try:
+        parser = build_parser()
+        try:
+            args = parser.parse_args(argv)
+        except SystemExit as e:  # a bad argument (exit 2), --help or --version (0)
+            return e.code if isinstance(e.code, int) else (0 if e.code is None else 2)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe is found here, not at the interpreter's exit
+        return code
+    except BrokenPipeError:  # stdout piped into `head`, which has stopped reading
+        _stdout_to_devnull()
+        return 141  # 128 + SIGPIPE, as a shell reports a process killed by a closed pipe
     except TaskcentricError as e:
-        print(f"taskcentric: error: {e}", file=sys.stderr)
+        print(f"taskcentric: error: {_one_line(e)}", file=sys.stderr)
+        return 2
+    except OSError as e:  # reading or writing a file: no permission, no folder, disk full
+        print(f"taskcentric: error: {_one_line(_os_error(e))}", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print("taskcentric: error: the input is nested too deeply to process", file=sys.stderr)
+        return 2
+    except MemoryError as e:
+        print(f"taskcentric: error: out of memory ({_one_line(e) or 'MemoryError'}); the input "
+              "asks for more than this machine has", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("taskcentric: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:
+        if os.environ.get("TASKCENTRIC_DEBUG"):
+            raise
+        print(f"taskcentric: internal error: {type(e).__name__}: {_one_line(e)} \u2014 this is "
+              "a bug, please report it; set TASKCENTRIC_DEBUG=1 to see the traceback",
+              file=sys.stderr)
+        return 3
 
 
 if __name__ == "__main__":

@@ -120,22 +120,43 @@ def render_scene(
     return img
 
 
-def save_png(img: NDArray[np.uint8], out: str | Path, *, title: str | None = None) -> None:
-    """Write an RGB image as PNG (with an optional title bar)."""
+def save_png(img: NDArray[np.uint8], out: str | Path, *, title: str | None = None) -> Path:
+    """Write an RGB image as PNG (with an optional title bar) at exactly ``out``.
+
+    The file is written atomically (:func:`save_figure`); returns its path.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out = Path(out)
-    if out.parent and not out.parent.exists():
-        raise InvalidInputError("--out", str(out), "a path in an existing directory")
+    if not out.parent.is_dir():
+        raise InvalidInputError("--out", str(out), "a path in an existing folder")
     h, w = img.shape[:2]
     fig = plt.figure(figsize=(w / 100, h / 100 + (0.4 if title else 0)), dpi=100)
-    ax = fig.add_axes((0, 0, 1, h / (h + (40 if title else 0))))
-    ax.imshow(img)
-    ax.axis("off")
-    if title:
-        fig.text(0.5, 1 - 20 / (h + 40), title, ha="center", va="center", fontsize=14)
-    fig.savefig(out, dpi=100)
-    plt.close(fig)
+    try:
+        ax = fig.add_axes((0, 0, 1, h / (h + (40 if title else 0))))
+        ax.imshow(img)
+        ax.axis("off")
+        if title:
+            fig.text(0.5, 1 - 20 / (h + 40), title, ha="center", va="center", fontsize=14)
+        return save_figure(fig, out, dpi=100)
+    finally:
+        plt.close(fig)
+
+
+def save_figure(fig, out: str | Path, **savefig_kw) -> Path:
+    """Save a matplotlib figure as PNG at exactly ``out`` (no extension is added).
+
+    The image goes to a temporary file beside ``out`` and is renamed over it once
+    complete (:func:`taskcentric.fileio.atomic_output`), so an unwritable folder or
+    a full disk raises :class:`~taskcentric.errors.OutputError` and leaves no partial
+    PNG behind.
+    """
+    from taskcentric.fileio import atomic_output
+
+    out = Path(out)
+    with atomic_output(out) as tmp:
+        fig.savefig(tmp, format="png", **savefig_kw)
+    return out

@@ -15,6 +15,7 @@ import sys
 import time
 from typing import Any
 
+from taskcentric import cli_args as ca
 from taskcentric.errors import InvalidInputError
 from taskcentric.toc import TOC_METHODS
 
@@ -24,6 +25,11 @@ QUERY_FEATURES = {
     "person/offset_y": ("person_y", "--person-y", 1.0),
     "person/yaw": ("person_yaw_deg", "--person-yaw-deg", math.pi / 180.0),
 }
+# The least a query may lie outside the sampled range along a feature [m, rad]:
+# the largest standard deviation of the built-in rooms' person-position estimates
+# (5 cm for offsets, 5 deg for the yaw); a query that close to a sample is within
+# the noise of the estimate it was made from. See query_tolerance.
+QUERY_SLACK = {"person/offset_x": 0.05, "person/offset_y": 0.05, "person/yaw": math.radians(5)}
 
 
 def add_build_parser(subparsers: Any) -> argparse.ArgumentParser:
@@ -34,28 +40,35 @@ def add_build_parser(subparsers: Any) -> argparse.ArgumentParser:
         description="Run one TOC optimization per sample of the uncontrollable parameters "
         "(resumable: finished samples are kept in --store) and write the nearest-sample lookup.",
     )
-    b.add_argument("--task", help="task name (see 'taskcentric tasks list')")
-    b.add_argument("--task-file", help="a task file instead of --task")
-    b.add_argument("--env", default="bed", help="room name or file (bed, bed_no_wall, wheelchair)")
-    b.add_argument("--person", default="male_50th", help="person name")
-    b.add_argument("--person-file", help="a person file instead of --person")
+    task = b.add_mutually_exclusive_group(required=True)
+    task.add_argument("--task", type=ca.path_arg, help="task name (see 'taskcentric tasks list')")
+    task.add_argument("--task-file", type=ca.path_arg, help="a task file instead of --task")
+    b.add_argument("--env", default="bed", type=ca.path_arg,
+                   help="room name or file (bed, bed_no_wall, wheelchair)")
+    who = b.add_mutually_exclusive_group()
+    who.add_argument("--person", default="male_50th", type=ca.path_arg, help="person name")
+    who.add_argument("--person-file", type=ca.path_arg, help="a person file instead of --person")
     b.add_argument(
         "--samples",
-        type=int,
+        type=ca.samples_arg,
         required=True,
-        help="number of samples (9, 25, ... give a regular grid in a bed)",
+        help="number of samples, 1..100000 (9, 25, ... give a regular grid in a bed)",
     )
-    b.add_argument("--store", required=True, help="SQLite file of finished samples (resumable)")
+    b.add_argument("--store", required=True, type=ca.path_arg,
+                   help="SQLite file of finished samples (resumable)")
     b.add_argument("--budget", choices=("quick", "paper"), default="paper")
-    b.add_argument("--max-configs", type=int, choices=(1, 2), default=2)
-    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--max-configs", type=ca.max_configs_arg, default=2, help="1 or 2")
+    b.add_argument("--seed", type=ca.seed_arg, default=0,
+                   help=f"random seed, a whole number in [0, {ca.SEED_MAX}] (default 0)")
     b.add_argument("--method", choices=TOC_METHODS, default=TOC_METHODS[0],
                    help="toc_robust (default): each sample's configurations chosen for success "
                         "under the room's error model; toc: the dissertation's objective")
     where = b.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=1, help="local processes (default 1)")
-    where.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ([cluster] extra)")
-    b.add_argument("--out", required=True, help="lookup file to write (JSON)")
+    where.add_argument("--workers", type=ca.workers_arg, default=1,
+                       help="local processes, 1..256 (default 1)")
+    where.add_argument("--scheduler", type=ca.path_arg,
+                       help="Dask scheduler tcp://HOST:PORT ([cluster] extra)")
+    b.add_argument("--out", required=True, type=ca.path_arg, help="lookup file to write (JSON)")
     b.set_defaults(func=cmd_build)
     return b
 
@@ -66,11 +79,13 @@ def add_query_parser(subparsers: Any) -> argparse.ArgumentParser:
         "query",
         help="configurations for an observed person position, from a built lookup",
     )
-    q.add_argument("--lookup", required=True, help="lookup file written by 'toc build'")
-    q.add_argument("--person-x", type=float, required=True, help="person offset x [m]")
-    q.add_argument("--person-y", type=float, required=True, help="person offset y [m]")
+    q.add_argument("--lookup", required=True, type=ca.path_arg,
+                   help="lookup file written by 'toc build'")
+    q.add_argument("--person-x", type=ca.finite_arg, required=True, help="person offset x [m]")
+    q.add_argument("--person-y", type=ca.finite_arg, required=True, help="person offset y [m]")
     q.add_argument(
-        "--person-yaw-deg", type=float, help="person yaw [deg] (wheelchair lookups; default 0)"
+        "--person-yaw-deg", type=ca.finite_arg,
+        help="person yaw [deg] (wheelchair lookups; default 0)"
     )
     q.add_argument("--json", action="store_true")
     q.set_defaults(func=cmd_query)
@@ -90,10 +105,14 @@ def cmd_build(args: argparse.Namespace) -> int:
     if not task:
         raise InvalidInputError("--task", None, "a task name, or --task-file FILE")
     person = args.person_file or args.person
-    if args.samples < 1:
-        raise InvalidInputError("--samples", args.samples, "a number of samples >= 1")
-    if args.workers < 1:
-        raise InvalidInputError("--workers", args.workers, "a number of processes >= 1")
+    _check_build_paths(args)
+    from taskcentric.errors import TaskcentricError
+    from taskcentric.tasks import load_task
+
+    try:
+        load_task(task)  # an unknown task or a bad task file, before the sweep
+    except TaskcentricError as e:
+        raise ca.relabel(e, {"--task": args.task}) from None
     scene = Scene(args.env, person)
     samples = sample_uncontrollable(scene, args.samples, args.seed)
     from taskcentric.digest import sweep_problem
@@ -155,6 +174,39 @@ def cmd_build(args: argparse.Namespace) -> int:
     return 1 if report.failed else 0
 
 
+def _check_build_paths(args: argparse.Namespace) -> None:
+    """``--out`` (the lookup) and ``--store`` are writable files, and not the same one."""
+    import os
+
+    from taskcentric.errors import OutputError
+
+    out = ca.file_path(args.out, "--out", "lookup file (JSON)")
+    store = ca.file_path(args.store, "--store", "SQLite file")
+    if out.resolve() == store.resolve():
+        raise InvalidInputError("--out", args.out, "a file other than --store (the lookup would "
+                                "overwrite the store of finished samples)")
+    for p in (out, store):
+        if (p.exists() and not os.access(p, os.W_OK)) or not os.access(p.parent, os.W_OK | os.X_OK):
+            raise OutputError(str(p), "no permission to write there")
+
+
+def query_tolerance(X, name: str) -> tuple[float, float, float]:
+    """``(lo, hi, tol)`` of one lookup feature: the sampled range and how far outside
+    it a query is still answered [m, rad].
+
+    ``tol`` is the largest of half the widest gap between neighbouring sampled
+    values (a query that far outside is no farther from its nearest sample along
+    this axis than a query between two samples can be), 10 % of the sampled span,
+    and :data:`QUERY_SLACK` (the estimate's own noise).
+    """
+    import numpy as np
+
+    v = np.unique(np.asarray(X, dtype=float))
+    lo, hi = float(v[0]), float(v[-1])
+    gap = float(np.max(np.diff(v))) if v.size > 1 else 0.0
+    return lo, hi, max(0.5 * gap, 0.1 * (hi - lo), QUERY_SLACK.get(name, 0.0))
+
+
 def cmd_query(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -183,8 +235,18 @@ def cmd_query(args: argparse.Namespace) -> int:
                 source=args.lookup,
             )
     X = np.array([row])
-    if not np.all(np.isfinite(X)):
-        raise InvalidInputError("--person-x/--person-y/--person-yaw-deg", row, "finite numbers")
+    for j, name in enumerate(lookup.feature_names_):
+        attr, flag, scale = QUERY_FEATURES[name]
+        lo, hi, tol = query_tolerance(lookup.X_[:, j], name)
+        v = float(X[0, j])
+        if not np.isfinite(v) or not lo - tol <= v <= hi + tol:
+            unit, k = ("deg", 1 / scale) if scale != 1.0 else ("m", 1.0)
+            raise InvalidInputError(
+                flag, given.get(attr) if given.get(attr) is not None else 0.0,
+                f"a value within the range {args.lookup} was sampled over, "
+                f"[{lo * k:.4g}, {hi * k:.4g}] {unit}, or at most {tol * k:.3g} {unit} outside "
+                "it; build a lookup over a wider range for this person",
+            )
     t0 = time.perf_counter()
     result = lookup.predict(X)[0]
     query_ms = (time.perf_counter() - t0) * 1e3

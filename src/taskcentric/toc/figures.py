@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric.errors import InvalidInputError
-from taskcentric.models.render import View, render_scene
+from taskcentric.models.render import View, render_scene, save_figure
 from taskcentric.toc.result import config_from_json
 from taskcentric.toc.scoring import TocScorer, combine
 
@@ -182,7 +182,7 @@ def render_configs_png(
             va="center",
             fontsize=max(7.0, min(11.0, width / 58)),
         )
-    fig.savefig(out, dpi=dpi)
+    save_figure(fig, out, dpi=dpi)  # atomic: no partial PNG on a full disk
     plt.close(fig)
     return out
 
@@ -454,6 +454,6 @@ def score_map_png(
         f"reached\n{rest[rest.index('torso') :]}",
         fontsize=9,
     )
-    fig.savefig(out, dpi=150)
+    save_figure(fig, out, dpi=150)
     plt.close(fig)
     return out
