@@ -160,6 +160,23 @@ def _report(tally: Tally, wall: dict[str, float], seconds: float, outputs: dict 
     }
 
 
+# who owns the code a suite's failures are in (issue 12's split of the work)
+OWNERS = {
+    "cli": "src/taskcentric/cli.py, toc/cli_sweep.py (CLI arguments and main)",
+    "task": "src/taskcentric/tasks/spec.py, schemas/task.py",
+    "person": "src/taskcentric/models/human/person_file.py, schemas/person.py",
+    "room": "src/taskcentric/models/room.py, schemas/room.py",
+    "robot": "src/taskcentric/models/robot.py, schemas/robot.py",
+    "result": "src/taskcentric/toc/result.py, toc/api.py",
+    "lookup": "src/taskcentric/toc/lookup.py, toc/store.py",
+}
+
+
+def owner(suite: str) -> str:
+    kind, _, what = suite.partition(":")
+    return OWNERS["cli"] if kind == "cli" else OWNERS.get(what, "?")
+
+
 def _markdown(tally: Tally, report: dict) -> str:
     o = report["outcomes"]
     lines = [f"# Fuzz failures ({report['commit']}, {report['inputs']} inputs, "
@@ -173,7 +190,7 @@ def _markdown(tally: Tally, report: dict) -> str:
         for v in vs:
             by_suite.setdefault(v.case.suite, []).append(v)
         for suite, items in sorted(by_suite.items()):
-            lines.append(f"### {suite}")
+            lines.append(f"### {suite} ({per[suite]}; in {owner(suite)})")
             lines.append("")
             for v in items:
                 lines += ["```", v.report(600), "```"]

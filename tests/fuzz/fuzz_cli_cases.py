@@ -239,7 +239,13 @@ class Flag:
     path: bool = False  # the value is a file or folder: an error may name it instead
 
     def mention(self) -> tuple[str, ...]:
-        return self.names or ((self.name,) if self.name else ())
+        """What an error about this flag must say: the flag, or its name as a field
+        (``--error-model`` -> ``error_model =``, as ``InvalidInputError`` prints it)."""
+        names = self.names or ((self.name,) if self.name else ())
+        fields = tuple(f"{n.lstrip('-')} =" for n in names if n.startswith("--"))
+        fields += tuple(f"{n.lstrip('-').replace('-', '_')} =" for n in names
+                        if n.startswith("--") and "-" in n[2:])
+        return names + fields
 
 
 @dataclass(frozen=True)

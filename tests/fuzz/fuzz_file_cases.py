@@ -20,7 +20,7 @@ import copy
 import json
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cache
 from typing import Any
 
@@ -370,10 +370,11 @@ def robot_rules() -> list[tuple[Path_, Rule]]:
             (f"{prefix}.radius", _num(0, 20, required=True, absurd=1e3, bad=(0.0, -0.1),
                                       delta=0.001)),
         ]
-    rows += [("base.collision", Rule("list", empty="any", drop="valid")),
-             ("torso.collision", Rule("list", empty="any", drop="valid")),
-             ("head.collision", Rule("list", empty="any", drop="valid")),
-             ("arms.*.collision", Rule("list", empty="any", drop="valid"))]
+    # every moving link needs a shape (its mass): dropping one is no claim
+    rows += [("base.collision", Rule("list", empty="any", drop="any")),
+             ("torso.collision", Rule("list", empty="any", drop="any")),
+             ("head.collision", Rule("list", empty="any", drop="any")),
+             ("arms.*.collision", Rule("list", empty="any", drop="any"))]
     return _table(rows)
 
 
@@ -494,9 +495,9 @@ class Base:
 
     fmt: str
     label: str
-    doc: Any
-    syntax: str  # yaml | json
-    text: str
+    doc: Any = field(repr=False)
+    syntax: str = "yaml"  # yaml | json
+    text: str = field(default="", repr=False)
     # "recompute": a lookup whose checksum is recomputed after the change (its fields are
     # what is tested); "stale": left as it was (any change is refused); "signed": a result
     # written by write_result (a changed checked field is refused)
@@ -628,8 +629,8 @@ def _num_mutations(v: float, rule: Rule, draw: Any) -> tuple[Any, str, str]:
         return [v], "invalid", "a list"
     if op == "dict":
         return {"value": v}, "invalid", "a mapping"
-    if op == "null":
-        return None, rule.null if not rule.required else "invalid", "null"
+    if op == "null":  # an optional field left empty may mean "the default": no claim
+        return None, "invalid" if rule.required else "any", "null"
     if op in ("huge", "absurd") and rule.absurd is not None:
         sign = draw(st.sampled_from([1.0, -1.0]))
         if op == "huge":
@@ -748,7 +749,8 @@ def _mutations(draw: Any, base: Base) -> Mutation:
     if isinstance(node, str):
         options = ["empty", "unicode", "number", "list", "dict", "null", "long"]
         if rule.kind == "enum":
-            options += ["misspell", "misspell", "misspell", "other_choice"]
+            options += ["misspell", "misspell", "misspell"] + (
+                ["other_choice"] if rule.choices else [])
         op = draw(st.sampled_from(options))
         kind = rule.kind
         if op == "empty":

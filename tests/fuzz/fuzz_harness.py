@@ -125,7 +125,7 @@ class Verdict:
 
     def report(self, width: int = 400) -> str:
         o = self.outcome
-        seen = o.stderr.strip() or o.detail or o.stdout.strip()
+        seen = o.stderr.strip() or o.detail or " ".join(o.stdout.split())
         seen = seen if len(seen) <= width else seen[: width - 3] + "..."
         return (f"[{self.failure or 'ok'}] expected {self.case.expect}, got {o.outcome} "
                 f"(exit {o.code}): {self.case.describe(o.path)}\n    -> {seen}")
