@@ -775,6 +775,8 @@ def _mutations(draw: Any, base: Base) -> Mutation:
         elif op == "misspell":
             v = _misspell(node, draw(st.integers(0, 10)))
             expect = "invalid" if v not in rule.choices else "any"
+            if not rule.choices and v.lower() == node.lower():
+                expect = "any"  # a hex digest in capitals is the same digest
         else:
             v = draw(st.sampled_from(rule.choices))
             expect = "valid" if v == node else "any"
