@@ -636,6 +636,10 @@ def build_parser() -> argparse.ArgumentParser:
         cli_sweep.add_build_parser(tsub2)
         cli_sweep.add_query_parser(tsub2)
 
+    from taskcentric.bedside import cli as bedside_cli
+
+    bedside_cli.add_parser(sub)
+
     rep = sub.add_parser("reproduce", help="reproduce a study of the dissertation")
     rsub2 = rep.add_subparsers(dest="reproduce_command", required=True, parser_class=_Parser)
     c2 = rsub2.add_parser("chapter2", help="TOC vs IK solver vs capability maps, Monte Carlo")

@@ -53,7 +53,8 @@ TABLE = {
     "stop_tracking": ("", [], ["-is-tracking-tag ?m*"]),
     "move_arm": (
         "tm",
-        ["-is-tracking-tag ?m", "+base-selected ?t ?m", "+arm-home ?t ?m"],
+        # + base-reached: our one change to the original (see the domain file's header)
+        ["-is-tracking-tag ?m", "+base-selected ?t ?m", "+arm-home ?t ?m", "+base-reached ?t ?m"],
         ["+arm-reached ?t ?m"],
     ),
     "do_task": (

@@ -185,45 +185,51 @@ class ConfigureModelRobot(Step):
     help = "Setting the bed and the robot's torso and arms for the task."
 
     def start(self) -> None:
-        self.phase = "confirm" if self.sys.bed_moves_under_person() else "move"
-        if self.phase == "confirm":
-            self.waiting_for = "the user to confirm that the bed may move"
-            self.sys.ask_confirmation("The bed will move (height and head rest) with you on "
-                                      "it. Confirm to continue.")
-        else:
-            self._command()
+        # the arms go home first and only then do the bed and the torso move: no arm
+        # motion while the bed moves under the person
+        self.phase = "arms"
+        for side, arm in self.sys.robot.arms.items():
+            arm.move_joints(self.sys.home_q(side))
 
-    def _command(self) -> None:
+    def _command_bed_and_torso(self) -> None:
         c = self.sys.selected_config()
         if c.get("bed") and self.sys.bed_movable:
             self.sys.devices.bed.command(height=c["bed"]["height"],
                                          head_rest=math.radians(c["bed"]["head_rest_deg"]))
         self.sys.robot.torso.command(c["torso"])
-        for side, arm in self.sys.robot.arms.items():
-            arm.move_joints(self.sys.home_q(side))
-        self.phase = "move"
+        self.phase = "bed"
         self.waiting_for = ""
 
     def tick(self, dt: float) -> Outcome | None:
+        arms = [a.state for a in self.sys.robot.arms.values()]
+        for a in arms:
+            if a.motion in (Motion.BLOCKED, Motion.TIMEOUT):
+                return Outcome(False, f"an arm could not reach its home posture ({a.message})")
+        if self.phase == "arms":
+            if not all(a.motion == Motion.REACHED for a in arms):
+                return None
+            if self.sys.bed_moves_under_person():
+                self.phase = "confirm"
+                self.waiting_for = "the user to confirm that the bed may move"
+                self.sys.ask_confirmation("The bed will move (height and head rest) with you "
+                                          "on it. Confirm to continue.")
+            else:
+                self._command_bed_and_torso()
+            return None
         if self.phase == "confirm":
             answer = self.sys.take_confirmation()
             if answer is None:
                 return None
             if not answer:
                 return Outcome(False, "the user declined the bed motion")
-            self._command()
+            self._command_bed_and_torso()
             return None
         bed = self.sys.devices.bed.state
         if bed.motion == Motion.STUCK:
             return Outcome(False, "the bed stopped moving (an actuator is stuck); check the "
                                   "bed, then press Start again")
-        arms = [a.state for a in self.sys.robot.arms.values()]
-        for a in arms:
-            if a.motion in (Motion.BLOCKED, Motion.TIMEOUT):
-                return Outcome(False, f"an arm could not reach its home posture ({a.message})")
         torso = self.sys.robot.torso.state
-        if (bed.motion in (Motion.REACHED, Motion.IDLE) and torso.motion == Motion.REACHED
-                and all(a.motion == Motion.REACHED for a in arms)):
+        if bed.motion in (Motion.REACHED, Motion.IDLE) and torso.motion == Motion.REACHED:
             return OK
         return None
 

@@ -41,7 +41,8 @@ BASE_REACHED_M = 0.10
 BASE_REACHED_RAD = math.radians(10.0)
 TORSO_TOL = 0.01
 HOME_TOL = 0.15  # [rad] per joint
-_REACHED = {"move_robot": "base", "move_arm": "arm"}  # steps whose success is remembered
+# steps whose success the sensed state remembers (per configuration)
+_REACHED = {"move_robot": "base", "move_arm": "arm", "do_task": "task"}
 
 
 @dataclass
@@ -122,6 +123,7 @@ class BedsideSystem:
         self.step_index = 0
         self.current: Step | None = None
         self.replans = 0
+        self.plan_calls_left = 20  # plans made because the world differs from the plan
         self.states: list[dict[str, Any]] = []
         self.selection: Selection | None = None
         self.config_index = 0
@@ -221,6 +223,7 @@ class BedsideSystem:
         self.task_name = task or self.task_name
         self.status = "running"
         self.replans = 0
+        self._sense()
         self._new_plan("start")
 
     def _new_plan(self, why: str) -> bool:
@@ -294,8 +297,14 @@ class BedsideSystem:
         action = self.plan.actions[self.step_index]
         state = self.sensed_state()
         missing = pl.unmet(action.pre, state)
-        if missing:
-            self._replan(f"before {action.name}, the sensed state lacks {missing}")
+        if missing:  # the world is not as planned (often better: an effect already holds)
+            self.plan_calls_left -= 1
+            if self.plan_calls_left <= 0:
+                self._safe_stop(f"the sensed state keeps differing from the plan ({missing})")
+                return
+            self.trace.log("message", text=f"before {action.name}, the sensed state lacks "
+                                           f"{missing}; a new plan from what is sensed")
+            self._new_plan(f"preconditions of {action.name}")
             return
         step = STEPS[action.name](self, action.args)
         self.current = step
@@ -380,8 +389,7 @@ class BedsideSystem:
             atoms.append(("arm-home", t, m))
         if self._reached_flags.get(("arm", self.config_index)):
             atoms.append(("arm-reached", t, m))
-        n = len(self.selection.configs) if self.selection else 1
-        if self.selection is not None and len(self.done_configs) >= n:
+        if self._reached_flags.get(("task", self.config_index)):
             atoms.append(("task-completed", t, m))
         return pl.State(atoms)
 

@@ -161,7 +161,7 @@ class Scene:
         self.spec = spec
         try:
             self.model = spec.compile()
-        except ValueError as e:  # MuJoCo refuses the model the files describe
+        except (ValueError, mujoco.FatalError) as e:  # MuJoCo refuses what the files describe
             first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
             raise ModelFileError(
                 f"{self.room.source} + {self.robot.source}",

@@ -593,6 +593,7 @@ class SimBase:
         self._t0 = 0.0
         self._timeout = math.inf
         self._servo = True
+        self.open_loop = False
         self._waited = 0.0
         self._teleop: tuple[float, float, float] | None = None
         world.add_ticker("base", self.tick)
@@ -620,6 +621,7 @@ class SimBase:
         self._teleop = None
         self.goal = tuple(float(v) for v in goal)  # type: ignore[assignment]
         self._servo = bool(servo_on_tag)
+        self.open_loop = False
         self._t0 = self.world.time
         self._timeout = float(timeout_s)
         self._k = 0
@@ -722,12 +724,21 @@ class SimBase:
         self.velocity_world = (p - old) / DT
 
     def _tag_seen(self) -> bool:
-        if self.world.fault_active("tag_lost"):
-            return False
         if self.tag_detector is None:
-            return True  # the servo runs on the true pose
+            return not self.world.fault_active("tag_lost")  # the servo runs on the true pose
         det = self.tag_detector.detect()
-        return det is not None and det.time >= self.world.time - 1e-9
+        if det is not None and det.time >= self.world.time - 1e-9:
+            return True
+        # no detection: lost (it should be in view and is not) or out of view from here
+        # (the goal faces away from the tag): then the last stretch is open-loop, on
+        # odometry, as the original's servo_open_loop
+        predict = getattr(self.tag_detector, "predict_visible", None)
+        if predict is not None and predict() is False:
+            if not self.open_loop:
+                self.open_loop = True
+                self.message = "the tag is out of view from the goal: open-loop approach"
+            return True
+        return False
 
     def tick(self, dt: float) -> None:
         """One control cycle."""

@@ -8,7 +8,7 @@ Numbers and where they come from:
   PR2's head controllers move when tracking; assumed;
 * the camera: the robot file's head camera (55 deg vertical field of view);
 * the AR tag: 15 cm marker (original_system.md §8, ar_track_alvar), here on a
-  plate above the bed's headboard, tilted 45 deg up toward the foot of the bed
+  post 0.45 m above the bed's headboard, tilted 45 deg up toward the foot of the bed
   so that it faces a robot beside the bed or at its foot; seen only inside the
   camera's field of view, within 5 m (base selection refused tags farther
   than 5 m), facing the camera within 70 deg, and with a free line of sight
@@ -98,6 +98,7 @@ class SimHead:
         self.target: tuple[float, float] | None = None
         self.motion = Motion.IDLE
         self.tracking = False
+        self.tag_world: np.ndarray | None = None
         self.detector = detector
         self._renderer: mujoco.Renderer | None = None
         world.add_ticker("head", self.tick)
@@ -150,9 +151,13 @@ class SimHead:
 
     def tick(self, dt: float) -> None:
         if self.tracking:
+            # aim at the last place the tag was seen: it is fixed to the bed, so while the
+            # base turns the head keeps it in view from odometry, as the PR2's tracker does
             det = self.detector.detect() if self.detector is not None else None
             if det is not None:
-                self.target = self._clip(self.pan_tilt_for(det.world_T_tag[:3, 3]))
+                self.tag_world = det.world_T_tag[:3, 3].copy()
+            if self.tag_world is not None:
+                self.target = self._clip(self.pan_tilt_for(self.tag_world))
                 self.motion = Motion.MOVING
         if self.target is None or self.motion not in (Motion.MOVING,):
             return
@@ -176,6 +181,29 @@ class SimTagDetector:
 
     def __init__(self, world: SimWorld) -> None:
         self.world = world
+        self.last: TagDetection | None = None
+
+    def _geometry(self, tag: np.ndarray) -> tuple[str, float]:
+        """Why the tag at ``tag`` cannot be seen from the camera as posed ('' if it can be),
+        from the view's geometry alone (range, field of view, facing), and its distance."""
+        w = self.world
+        m, d = w.model, w.data
+        cam = m.camera(CAMERA).id
+        to_tag = tag[:3, 3] - d.cam_xpos[cam]
+        dist = float(np.linalg.norm(to_tag))
+        if dist > TAG_RANGE:
+            return f"the tag is {dist:.1f} m away (beyond {TAG_RANGE:g} m)", dist
+        local = d.cam_xmat[cam].reshape(3, 3).T @ to_tag  # camera: looks along -z, y up
+        if local[2] >= 0:
+            return "the tag is behind the camera", dist
+        fovy = math.radians(float(m.cam_fovy[cam]))
+        fovx = 2 * math.atan(math.tan(fovy / 2) * 4 / 3)
+        if abs(math.atan2(local[0], -local[2])) > fovx / 2 or abs(
+                math.atan2(local[1], -local[2])) > fovy / 2:
+            return "the tag is outside the camera's view", dist
+        if float(np.dot(tag[:3, 2], -to_tag / dist)) < math.cos(TAG_MAX_VIEW_ANGLE):
+            return "the tag is seen too obliquely", dist
+        return "", dist
 
     def visible(self) -> tuple[bool, str, np.ndarray, float]:
         """``(seen, why not, world_T_tag, distance)`` from the true scene."""
@@ -183,35 +211,32 @@ class SimTagDetector:
         w.sync()
         m, d = w.model, w.data
         tag = tag_world_pose(w)
-        cam = m.camera(CAMERA).id
-        cam_pos = d.cam_xpos[cam].copy()
-        R = d.cam_xmat[cam].reshape(3, 3)  # MuJoCo camera: looks along -z, y up
-        to_tag = tag[:3, 3] - cam_pos
-        dist = float(np.linalg.norm(to_tag))
+        why, dist = self._geometry(tag)
         if w.fault_active("tag_lost"):
             return False, "the tag is hidden (something is in the way)", tag, dist
-        if dist > TAG_RANGE:
-            return False, f"the tag is {dist:.1f} m away (beyond {TAG_RANGE:g} m)", tag, dist
-        local = R.T @ to_tag
-        if local[2] >= 0:
-            return False, "the tag is behind the camera", tag, dist
-        fovy = math.radians(float(m.cam_fovy[cam]))
-        fovx = 2 * math.atan(math.tan(fovy / 2) * 4 / 3)
-        if abs(math.atan2(local[0], -local[2])) > fovx / 2 or abs(
-                math.atan2(local[1], -local[2])) > fovy / 2:
-            return False, "the tag is outside the camera's view", tag, dist
-        facing = float(np.dot(tag[:3, 2], -to_tag / dist))
-        if facing < math.cos(TAG_MAX_VIEW_ANGLE):
-            return False, "the tag is seen too obliquely", tag, dist
+        if why:
+            return False, why, tag, dist
         # line of sight: a ray from just ahead of the camera (outside the head's own
         # collision box) to the tag, against everything in collision group 1
-        start = cam_pos + 0.15 * to_tag / dist
+        cam_pos = d.cam_xpos[m.camera(CAMERA).id]
+        direction = (tag[:3, 3] - cam_pos) / dist
+        start = cam_pos + 0.15 * direction
         geomid = np.array([-1], dtype=np.int32)
         groups = np.array([0, 1, 0, 0, 0, 0], dtype=np.uint8)
-        hit = mujoco.mj_ray(m, d, start, to_tag / dist, groups, 1, -1, geomid)
+        hit = mujoco.mj_ray(m, d, start, direction, groups, 1, -1, geomid)
         if geomid[0] >= 0 and hit < dist - 0.15 - 0.03:
             return False, f"the tag is occluded by {m.geom(int(geomid[0])).name}", tag, dist
         return True, "", tag, dist
+
+    def predict_visible(self) -> bool | None:
+        """Whether the tag should be in view now, from where it was last seen and the
+        camera's pose (the robot's own kinematics): the geometry only, not occlusions.
+        ``None`` if it was never seen. A servo tells "lost" (should be seen, is not)
+        from "out of view" (cannot be seen from here) by this."""
+        if self.last is None:
+            return None
+        self.world.sync()
+        return self._geometry(self.last.world_T_tag)[0] == ""
 
     def detect(self) -> TagDetection | None:
         seen, _, tag, dist = self.visible()
@@ -224,4 +249,5 @@ class SimTagDetector:
         from scipy.spatial.transform import Rotation
 
         noisy[:3, :3] = Rotation.from_rotvec(angle).as_matrix() @ tag[:3, :3]
-        return TagDetection(noisy, dist, self.world.time)
+        self.last = TagDetection(noisy, dist, self.world.time)
+        return self.last

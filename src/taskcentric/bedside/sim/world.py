@@ -45,6 +45,7 @@ class Truth:
 
 TAG_SITE = "ar_tag"  # on the bed's frame: <bed>/ar_tag
 TAG_HALF = 0.075  # a 15 cm marker (original_system.md §8)
+TAG_POST_M = 0.45  # height of the tag's centre above the headboard [m]
 
 
 def _add_sim_bodies(spec: mujoco.MjSpec, bed: str | None) -> None:
@@ -56,9 +57,11 @@ def _add_sim_bodies(spec: mujoco.MjSpec, bed: str | None) -> None:
         site.name = f"{bed}/{TAG_SITE}"
         site.type = mujoco.mjtGeom.mjGEOM_BOX
         site.size = [TAG_HALF, TAG_HALF, 0.003]
-        # above the headboard, tilted 45 deg up toward the foot of the bed (z = normal)
+        # on a post 0.45 m above the headboard, tilted 45 deg up toward the foot of the bed
+        # (z = its normal): on the board itself the raised head rest hides it from a
+        # robot beside the bed (measured in the bed room with the head rest at 63 deg)
         site.pos = [float(board.pos[0]) + 0.02, float(board.pos[1]),
-                    float(board.pos[2]) + float(board.size[2]) + 0.09]
+                    float(board.pos[2]) + float(board.size[2]) + TAG_POST_M]
         c, s = np.cos(np.pi / 8), np.sin(np.pi / 8)
         site.quat = [c, 0.0, s, 0.0]
         site.rgba = [0.05, 0.05, 0.05, 1.0]

@@ -15,7 +15,10 @@
 ; * the task constants hold the original's eight (wiping_mouth, scratching,
 ;   blanket, forehead, feeding, bathing, dressing, shaving) and the names of
 ;   taskcentric's built-in tasks its task menu maps to (see
-;   taskcentric.bedside.planning.MENU_TASKS).
+;   taskcentric.bedside.planning.MENU_TASKS);
+; * move_arm also needs (base-reached ?t ?m). The original's plan from its fixed
+;   init always moved the base first, but a replan after a failed drive would reach
+;   the arm out toward the person from the wrong place (found in simulation).
 
 (define (domain adl)
  (:requirements :typing :negative-preconditions :universal-preconditions
@@ -91,7 +94,8 @@
 
  (:action move_arm
   :parameters (?t - task ?m - model)
-  :precondition (and (not (is-tracking-tag ?m)) (base-selected ?t ?m) (arm-home ?t ?m))
+  :precondition (and (not (is-tracking-tag ?m)) (base-selected ?t ?m) (arm-home ?t ?m)
+                     (base-reached ?t ?m))
   :effect (arm-reached ?t ?m))
 
  (:action do_task

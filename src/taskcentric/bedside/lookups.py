@@ -1,0 +1,126 @@
+"""TOC's online lookups for the bedside system, built on first use and cached.
+
+The system asks "where should the robot stand, and how should the bed be set,
+for this task with the person here?" (dissertation §3.3.3): TOC's offline
+sweep over samples of the person's position, then a 1-NN lookup online
+(:class:`~taskcentric.toc.lookup.ConfigLookup`). Which room model TOC runs on
+depends on the condition: ``no_bed_movement`` uses the room with the bed fixed
+(its bed DoFs become fixed at their lowest, flat values), as the dissertation
+gave TOC "this un-actuated model of the bed".
+
+The sweep store and the lookup live in the cache folder
+(``$TASKCENTRIC_CACHE`` or ``~/.cache/taskcentric/lookups``), one per problem
+digest (task, room, person and robot content, budget, method, seed, package
+version): an edited task or room gets a new lookup, never a stale one. The
+sweep is resumable and shows its progress; a second run waits for a first
+building the same lookup and then reuses it.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from taskcentric.bedside.system import Selection
+from taskcentric.errors import InvalidInputError
+
+SAMPLES = {"quick": 9, "paper": 25}  # 3 x 3 / 5 x 5 grids over the person's offsets
+METHOD = "toc_robust"
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("TASKCENTRIC_CACHE")
+    base = Path(root) if root else Path.home() / ".cache" / "taskcentric"
+    return base / "lookups"
+
+
+def toc_room(room: str, condition: str) -> str | dict[str, Any]:
+    """The room model TOC optimizes in: the room itself, or with its bed fixed."""
+    if condition != "no_bed_movement":
+        return room
+    return fixed_bed_room(room)
+
+
+def fixed_bed_room(room: str) -> str:
+    """A room file beside the cache with every bed DoF fixed at its lowest, flat value."""
+    import yaml
+
+    from taskcentric.fileio import atomic_write_text, read_yaml
+    from taskcentric.models.room import ROOMS_DIR, list_rooms
+
+    path = ROOMS_DIR / f"{room}.yaml" if room in list_rooms() else Path(room)
+    data = read_yaml(path, kind="room file")
+    params = dict(data.get("parameters") or {})
+    support = data["person"]["support"]
+    for joint in ("height", "head_rest", "leg_rest"):
+        params[f"{support}/{joint}"] = {"role": "fixed", "value": 0.0}
+    data["parameters"] = params
+    data["name"] = f"{data['name']}_fixed_bed"
+    out = cache_dir() / "rooms"
+    out.mkdir(parents=True, exist_ok=True)
+    target = out / f"{data['name']}.yaml"
+    atomic_write_text(target, yaml.safe_dump(data, sort_keys=False))
+    return str(target)
+
+
+def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
+                 seed: int = 0, workers: int = 1,
+                 progress: bool | Callable[..., None] = True):
+    """The lookup for ``task`` in ``room`` for ``person`` (built now if not cached)."""
+    from taskcentric.digest import sweep_problem
+    from taskcentric.models.scene import Scene
+    from taskcentric.toc.lookup import ConfigLookup
+    from taskcentric.toc.store import ResultStore
+    from taskcentric.toc.sweep import run_sweep, sample_uncontrollable
+
+    if budget not in SAMPLES:
+        raise InvalidInputError("--budget", budget, choices=SAMPLES)
+    problem = sweep_problem(task, room, person=person, budget=budget, method=METHOD,
+                            max_configs=2, seed=seed)
+    folder = cache_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    stem = f"{task}_{Path(room).stem}_{Path(person).stem}_{budget}_{problem.digest[:12]}"
+    lookup_path = folder / f"{stem}.json"
+    if lookup_path.exists():
+        try:
+            return ConfigLookup.load(lookup_path)
+        except Exception:  # noqa: BLE001 - a damaged cache entry is rebuilt, not trusted
+            lookup_path.unlink(missing_ok=True)
+    scene = Scene(room, person)
+    samples = sample_uncontrollable(scene, SAMPLES[budget], seed)
+    with ResultStore(folder / f"{stem}.sqlite", problem) as store:
+        report = run_sweep(task, room, person=person, samples=samples, store=store,
+                           budget=budget, seed=seed, max_configs=2, method=METHOD,
+                           workers=workers, progress=progress)
+        lookup = ConfigLookup.from_store(store, keys=report.keys)
+    lookup.save(lookup_path)
+    return lookup
+
+
+def selector(task: str, room: str, person: str, *, condition: str = "full",
+             budget: str = "quick", seed: int = 0, workers: int = 1,
+             progress: bool | Callable[..., None] = True
+             ) -> Callable[[Mapping[str, float]], Selection]:
+    """``select(offsets) -> Selection``: the lookup's nearest sample's configurations."""
+    lookup = build_lookup(task, toc_room(room, condition), person, budget=budget, seed=seed,
+                          workers=workers, progress=progress)
+    return lookup_selector(lookup)
+
+
+def lookup_selector(lookup) -> Callable[[Mapping[str, float]], Selection]:
+    """Wrap a fitted :class:`~taskcentric.toc.lookup.ConfigLookup` as a selector."""
+    names = list(lookup.feature_names_)
+
+    def select(offsets: Mapping[str, float]) -> Selection:
+        row = np.array([[float(offsets.get(n, 0.0)) for n in names]])
+        i = int(lookup.predict_index(row)[0])
+        result = lookup.results_[i]
+        query = {n: float(v) for n, v in zip(names, row[0])}
+        return Selection(list(result.get("configs", [])), query,
+                         float(np.linalg.norm(lookup.X_[i] - row[0])), result.get("score"))
+
+    return select
