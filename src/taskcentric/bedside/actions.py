@@ -30,10 +30,14 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class Outcome:
-    """How a step ended: ``ok``, and a message for the user (what happened, what to do)."""
+    """How a step ended: ``ok``, and a message for the user (what happened, what to do).
+
+    ``final``: no replan can help (nobody on the bed): the system stops safely at once.
+    """
 
     ok: bool
     message: str = ""
+    final: bool = False
 
 
 OK = Outcome(True)
@@ -118,7 +122,8 @@ class CheckOccupancy(Step):
         if occ:
             return OK
         return None if self.elapsed < self.timeout_s - 0.2 else Outcome(
-            False, "nobody is detected on the bed; the task needs the person lying on it")
+            False, "nobody is detected on the bed; the task needs the person lying on it",
+            final=True)
 
 
 class RegisterHead(Step):
@@ -297,6 +302,10 @@ class MoveArm(Step):
             return OK
         if s.motion in (Motion.BLOCKED, Motion.TIMEOUT, Motion.STOPPED):
             why = s.message or s.motion.value
+            if self.sys.note_arm_failure():  # tried again already: the user takes the hand
+                self.sys.trace.log("message", text=f"the hand could not reach the task area "
+                                   f"({why}); it stays where it is for the user")
+                return OK
             return Outcome(False, f"the hand could not reach the task area ({why}); move it "
                                   "with the Hand controls, or press Start again")
         return None
@@ -325,14 +334,25 @@ STEPS: dict[str, type[Step]] = {s.name: s for s in (
     ConfigureModelRobot, MoveRobot, StopTracking, MoveArm, DoTask)}
 
 
-def task_area_pose(frame_world: np.ndarray, task: str) -> np.ndarray | None:
+def task_area_frame(task: str, robot_side: float) -> str | None:
+    """The body frame of the task-area reach: the limb on the robot's side of the bed
+    (``robot_side`` > 0: the person's left, +y)."""
+    if task not in TASK_AREA:
+        return None
+    frame = TASK_AREA[task][0]
+    return frame.replace("_left", "_right") if robot_side < 0 else frame
+
+
+def task_area_pose(frame_world: np.ndarray, task: str, frame: str | None = None
+                   ) -> np.ndarray | None:
     """World pose ``(4, 4)`` of the task-area goal given the body frame's world pose."""
     from taskcentric.spatial import make_transform, quat_xyzw_to_matrix
     from taskcentric.tasks.spec import ours_R_original
 
     if task not in TASK_AREA:
         return None
-    frame, pos, quat = TASK_AREA[task]
+    default, pos, quat = TASK_AREA[task]
+    frame = frame or default
     R = ours_R_original(frame, "original_mannequin")
     local = make_transform(R @ np.array(pos), R @ quat_xyzw_to_matrix(quat))
     return frame_world @ local

@@ -179,7 +179,12 @@ def run_setup(
     belief = Scene(room, spec.person, world.robot, variant="exact")
 
     def frame_world(frame: str, values: Mapping[str, float]) -> np.ndarray:
-        belief.configure({k: v for k, v in values.items() if k in belief.parameters})
+        # sensed values carry noise (a height of -2 mm): clip them into the model's range
+        clipped = {k: min(max(float(v), belief.parameters[k].bounds[0]),
+                          belief.parameters[k].bounds[1])
+                   for k, v in values.items() if k in belief.parameters
+                   and belief.parameters[k].role != "fixed"}
+        belief.configure(clipped)
         return belief.world_T_frame(frame)
 
     belief.configure({"bed/height": 0.0, "bed/head_rest": start_head})
@@ -299,7 +304,7 @@ def _record(spec: RunSpec, world: SimWorld, system: BedsideSystem, task, achieve
     if achieved and world.truth.present:
         reached, posture_ok = evaluate_success(world, task, achieved, system.arm_side)
     else:
-        reached, posture_ok = np.zeros(task.n_goals, dtype=bool), False
+        reached, posture_ok = np.zeros(task.n_goals, dtype=bool), task.name != "feeding"
     done = system.status == "done"
     all_goals = bool(reached.all())
     if system.status == "safe_stop":

@@ -276,6 +276,12 @@ class BedsideSystem:
             if self.current is None:
                 return
         step = self.current
+        if self._person_left(dt):  # an invariant of every step after registration
+            step.cancel()
+            self._finish(step, Outcome(False, "the person is no longer on the bed (the "
+                                              "pressure mat reads nobody); the task stopped",
+                                       final=True))
+            return
         step.elapsed += dt
         try:
             outcome = step.tick(dt)
@@ -329,6 +335,9 @@ class BedsideSystem:
             self.step_index += 1
             return
         self.outcome_message = outcome.message
+        if outcome.final:
+            self._safe_stop(outcome.message)
+            return
         self._replan(outcome.message)
 
     def _end_state(self, how: str, message: str) -> None:
@@ -356,6 +365,14 @@ class BedsideSystem:
         if det is not None:
             self._last_tag_time = self.clock()
             self.last_tag = det
+
+    def _person_left(self, dt: float) -> bool:
+        """The mat has read nobody for a second since the head was registered."""
+        if self.head_estimate is None or self.devices.mat.occupied() is not False:
+            self._unoccupied_s = 0.0
+            return False
+        self._unoccupied_s = getattr(self, "_unoccupied_s", 0.0) + dt
+        return self._unoccupied_s >= 1.0
 
     def tag_seen_recently(self, within_s: float) -> bool:
         return self.clock() - self._last_tag_time <= within_s + 1e-9
@@ -492,14 +509,22 @@ class BedsideSystem:
         return done
 
     def task_area_goal(self) -> np.ndarray:
-        from taskcentric.bedside.actions import TASK_AREA
+        from taskcentric.bedside.actions import task_area_frame
 
-        frame = TASK_AREA[self.task_name][0]
+        side = self.selected_config()["base"]["y"]  # the bed's centre line is y = 0
+        frame = task_area_frame(self.task_name, side)
         bed = self.devices.bed.state
         offsets = dict(self.offsets_used or {})
         W = self._frame_world(frame, {**offsets, "bed/height": bed.height,
                                       "bed/head_rest": bed.head_rest})
-        return task_area_pose(W, self.task_name)
+        return task_area_pose(W, self.task_name, frame)
+
+    def note_arm_failure(self) -> bool:
+        """Count a failed reach for this configuration; True if it had failed before."""
+        key = ("arm_failed", self.config_index)
+        before = bool(self._reached_flags.get(key))
+        self._reached_flags[key] = True
+        return before
 
     def mark_reached(self, what: str) -> None:
         self._reached_flags[(what, self.config_index)] = True
