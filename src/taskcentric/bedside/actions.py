@@ -133,6 +133,7 @@ class RegisterHead(Step):
 
     def start(self) -> None:
         self.sys.estimator.reset()
+        self.sys._images_seen = 0
 
     def tick(self, dt: float) -> Outcome | None:
         est = self.sys.collect_head_estimate()

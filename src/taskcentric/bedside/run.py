@@ -142,12 +142,13 @@ def _bed_frame_head(scene) -> tuple[float, float]:
 
 @dataclass
 class RunResult:
-    """The record of one run (``result.json``) and the objects to draw it from."""
+    """The record of one run (``result.json``) and what to draw it from: the world, the
+    system, and the scene's joint state at each hand-over to the user."""
 
     record: dict[str, Any]
     world: SimWorld
     system: BedsideSystem
-    images: list[Any]
+    handovers: list[np.ndarray]
 
 
 def run_setup(
@@ -162,6 +163,7 @@ def run_setup(
     check_spec(spec)
     t_wall = time.perf_counter()
     from taskcentric.bedside.estimation import default_estimator
+    from taskcentric.models.human import load_person
     from taskcentric.tasks import load_task
 
     task = load_task(spec.task)
@@ -221,14 +223,15 @@ def run_setup(
                 bed.spec.base_width / 2)
     system = BedsideSystem(
         devices, lambda: world.time, task=spec.task, select=select,
-        estimator=estimator or default_estimator(), head_to_offsets=head_to_offsets,
+        estimator=estimator or default_estimator(load_person(spec.person)),
+        head_to_offsets=head_to_offsets,
         frame_world=frame_world, bed_geometry=geometry, condition=spec.condition,
         planner=planner,
     )
     user = SimulatedUser(system, seed=spec.seed, run_stop_at=spec.faults.get("run_stop"),
                          tag_position=lambda: tuple(tag_world_pose(world)[:3, 3]))
     monitor = SafetyMonitor(world, goals_world=None)
-    images = []
+    handovers: list[np.ndarray] = []
     achieved: list[dict[str, Any]] = []
     handed = 0
     obstacle_placed = False
@@ -245,16 +248,18 @@ def run_setup(
         if monitor.goals_world is None and world.truth.present:
             monitor.goals_world = world.scene.goals_world(task)
         monitor.tick(system.latched, user_doing_task=system.handed_over)
-        if len(system.achieved) > handed:  # control passed to the user: record the truth
+        if len(system.achieved) > handed:  # control passes to the user: record the truth
             handed = len(system.achieved)
             achieved.append(_achieved(world, system))
+            world.sync()
+            handovers.append(world.data.qpos.copy())
             if on_handover is not None:
                 on_handover(world, system)
     if system.status not in ("done", "safe_stop"):
         system._safe_stop(f"the run did not finish within {max_sim_s:g} s of simulated time")
     record = _record(spec, world, system, task, achieved, head_true, monitor,
                      time.perf_counter() - t_wall)
-    return RunResult(record, world, system, images)
+    return RunResult(record, world, system, handovers)
 
 
 def _place_arm_obstacle(world: SimWorld, system: BedsideSystem) -> bool:
@@ -356,3 +361,66 @@ def write_outputs(result: RunResult, out: Path, task) -> None:
 
     atomic_write_text(out / "result.json", json.dumps(result.record, indent=2, default=float))
     result.system.trace.write_jsonl(out / "trace.jsonl")
+    pressure_png(result, out / "pressure.png")
+    final_png(result, out / "final.png", task)
+
+
+def pressure_png(result: RunResult, path: Path) -> None:
+    """The pressure image the head was registered from, with the true head and the
+    estimates of the system's estimator and the dissertation's (Fig. 3.5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from taskcentric.bedside.estimation import CenterOfPressureEstimator, HeadEstimate
+    from taskcentric.bedside.figures import plot_pressure_image
+    from taskcentric.bedside.pressure import geometry_of
+    from taskcentric.models.render import save_figure
+
+    sys_ = result.system
+    img = sys_.last_mat_image or sys_.devices.mat.read()
+    if img is None:  # unplugged from the start: a picture that says so
+        fig, ax = plt.subplots(figsize=(4, 6))
+        ax.text(0.5, 0.5, "no pressure image:\nthe mat sent nothing", ha="center",
+                va="center")
+        ax.set_axis_off()
+        save_figure(fig, path)
+        plt.close(fig)
+        return
+    rec = result.record
+    est = []
+    if rec["head_estimate"] is not None:
+        g = geometry_of(img)
+        x, y = rec["head_estimate"]["x"], rec["head_estimate"]["y"]
+        u, v, _ = g.bed_to_uv(np.array([[x, y, 0.0]]))
+        est.append(HeadEstimate(x, y, math.nan, float(np.ravel(u)[0]), float(np.ravel(v)[0]),
+                                estimator=getattr(sys_.estimator, "name", "system")))
+    cop = CenterOfPressureEstimator().estimate(img)
+    if cop is not None:
+        est.append(cop)
+    ht = rec["head_true"]
+    title = (f"{rec['task']}: pressure at t = {img.time:.1f} s, person shifted "
+             f"{100 * rec['shift']['y']:+.0f} cm across")
+    plot_pressure_image(img, path, true_head=(ht["x"], ht["y"]), estimates=est, title=title)
+
+
+def final_png(result: RunResult, path: Path, task) -> None:
+    """The scene when control passed to the user (the first hand-over; the last state if
+    there was none), with the task's goals on the real person."""
+    import mujoco
+
+    from taskcentric.models.render import render_scene
+
+    w = result.world
+    saved = w.data.qpos.copy()
+    if result.handovers:
+        w.data.qpos[:] = result.handovers[0]
+    mujoco.mj_kinematics(w.model, w.data)
+    rec = result.record
+    goals = w.scene.goals_world(task) if w.truth.present else None
+    title = (f"{rec['task']} ({rec['condition']}): {rec['outcome']}, "
+             f"{rec['goals_reached']}/{rec['goals_total']} goals reachable")
+    render_scene(w.scene, path, goals_world=goals, width=1000, height=750, title=title)
+    w.data.qpos[:] = saved
+    mujoco.mj_kinematics(w.model, w.data)

@@ -41,6 +41,7 @@ BASE_REACHED_M = 0.10
 BASE_REACHED_RAD = math.radians(10.0)
 TORSO_TOL = 0.01
 HOME_TOL = 0.15  # [rad] per joint
+OCCUPANCY_POLL_S = 1.0
 # steps whose success the sensed state remembers (per configuration)
 _REACHED = {"move_robot": "base", "move_arm": "arm", "do_task": "task"}
 
@@ -140,6 +141,11 @@ class BedsideSystem:
         self.handed_over = False
         self.status_detail = ""
         self.last_tag = None
+        self.last_mat_image = None
+        self._last_image_time = -math.inf
+        self._images_seen = 0
+        self._occ: bool | None = None
+        self._occ_time = -math.inf
 
     # ================================================================ commands
     def command(self, kind: str, **data: Any) -> None:
@@ -368,11 +374,20 @@ class BedsideSystem:
 
     def _person_left(self, dt: float) -> bool:
         """The mat has read nobody for a second since the head was registered."""
-        if self.head_estimate is None or self.devices.mat.occupied() is not False:
+        if self.head_estimate is None or self.occupancy() is not False:
             self._unoccupied_s = 0.0
             return False
         self._unoccupied_s = getattr(self, "_unoccupied_s", 0.0) + dt
         return self._unoccupied_s >= 1.0
+
+    def occupancy(self) -> bool | None:
+        """The mat's occupancy, polled once a second (the original asked a service,
+        ``autobed_occ_status``; a frame a cycle is not needed to see someone leave)."""
+        now = self.clock()
+        if now - self._occ_time >= OCCUPANCY_POLL_S - 1e-9:
+            self._occ = self.devices.mat.occupied()
+            self._occ_time = now
+        return self._occ
 
     def tag_seen_recently(self, within_s: float) -> bool:
         return self.clock() - self._last_tag_time <= within_s + 1e-9
@@ -386,7 +401,7 @@ class BedsideSystem:
         head = self.robot.head
         if getattr(head, "tracking", False) and self.tag_seen_recently(1.0):
             atoms.append(("is-tracking-tag", m))
-        occupied = self.devices.mat.occupied()
+        occupied = self.occupancy()
         if occupied:
             atoms.append(("occupied", m))
             if self.head_estimate is not None:
@@ -447,12 +462,18 @@ class BedsideSystem:
         return tuple(getattr(self.robot.arms[side], "home", ARM_HOME[side]))
 
     def collect_head_estimate(self) -> tuple[float, float] | None:
+        """Stream the mat's new frames into the estimator; the head once its window is
+        full (the dissertation's estimator: a 30-sample median, 6 s at 5 Hz)."""
         img = self.devices.mat.read()
         if img is None:
             return None
-        self.estimator.update(img)
-        est = self.estimator.estimate()
-        if est is None:
+        if img.time <= self._last_image_time:
+            return None
+        self._last_image_time = img.time
+        self.last_mat_image = img
+        self._images_seen += 1
+        est = self.estimator.update(img)
+        if est is None or self._images_seen < getattr(self.estimator, "window", 1):
             return None
         self.head_estimate = (float(est[0]), float(est[1]))
         self.trace.log("message", text="head registered", head_estimate=self.head_estimate)
@@ -551,7 +572,7 @@ class BedsideSystem:
             "replans": self.replans, "message": self.outcome_message,
             "bed": {"height": bed.height, "head_rest_deg": math.degrees(bed.head_rest),
                     "leg_rest_deg": math.degrees(bed.leg_rest), "motion": bed.motion.value},
-            "occupied": self.devices.mat.occupied(),
+            "occupied": self._occ,
             "head_estimate": self.head_estimate,
             "base": list(self.robot.base.state.pose),
         }

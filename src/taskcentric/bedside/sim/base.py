@@ -65,7 +65,6 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import fftconvolve
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import ConvexHull, QhullError
@@ -97,7 +96,23 @@ _LONG = (int(mujoco.mjtGeom.mjGEOM_CAPSULE), int(mujoco.mjtGeom.mjGEOM_CYLINDER)
 # ---------------------------------------------------------------------------- geometry
 
 
+
+def _convolve_same(a: FloatArray, k: FloatArray) -> FloatArray:
+    """``scipy.signal.fftconvolve(a, k, mode="same")`` with scipy.fft (importing
+    scipy.signal costs over a second, more than the whole drive's planning)."""
+    from scipy import fft
+
+    shape = [a.shape[i] + k.shape[i] - 1 for i in range(2)]
+    fshape = [fft.next_fast_len(n, real=True) for n in shape]
+    full = fft.irfft2(fft.rfft2(a, fshape) * fft.rfft2(k, fshape), fshape)
+    full = full[: shape[0], : shape[1]]
+    r0 = (k.shape[0] - 1) // 2
+    c0 = (k.shape[1] - 1) // 2
+    return full[r0: r0 + a.shape[0], c0: c0 + a.shape[1]]
+
+
 @dataclass(frozen=True)
+
 class Shape2D:
     """A geom's projection on the floor: a convex polygon ``points`` ``(k, 2)`` [m], or a
     capsule (``points`` its segment ``(2, 2)``, ``radius`` > 0; a disc when both ends
@@ -349,7 +364,7 @@ class FootprintPlanner:
     def _cspace(occ: NDArray[np.bool_], K: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """Cells where the robot, centred there with image ``K`` (odd sides), meets an
         obstacle: the correlation of the two images, by FFT."""
-        return fftconvolve(occ.astype(float), K[::-1, ::-1].astype(float), mode="same") > 0.5
+        return _convolve_same(occ.astype(float), K[::-1, ::-1].astype(float)) > 0.5
 
     # -------------------------------------------------------------- search
     @staticmethod
