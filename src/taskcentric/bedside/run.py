@@ -410,7 +410,7 @@ def final_png(result: RunResult, path: Path, task) -> None:
     there was none), with the task's goals on the real person."""
     import mujoco
 
-    from taskcentric.models.render import render_scene
+    from taskcentric.models.render import View, render_scene
 
     w = result.world
     saved = w.data.qpos.copy()
@@ -421,6 +421,13 @@ def final_png(result: RunResult, path: Path, task) -> None:
     goals = w.scene.goals_world(task) if w.truth.present else None
     title = (f"{rec['task']} ({rec['condition']}): {rec['outcome']}, "
              f"{rec['goals_reached']}/{rec['goals_total']} goals reachable")
-    render_scene(w.scene, path, goals_world=goals, width=1000, height=750, title=title)
+    # from across the bed, looking at the robot over the person
+    base = w.scene.world_T_base()[:3, 3]
+    target = goals[:, :3, 3].mean(axis=0) if goals is not None else w.scene.world_T_frame(
+        "chest")[:3, 3]
+    look = (0.5 * (base[0] + target[0]), 0.5 * (base[1] + target[1]), 0.7)
+    view = View(look, 3.0, 90.0 if base[1] > target[1] else 270.0, -40.0)
+    render_scene(w.scene, path, goals_world=goals, width=1000, height=750, title=title,
+                 view=view)
     w.data.qpos[:] = saved
     mujoco.mj_kinematics(w.model, w.data)
