@@ -960,6 +960,9 @@ SUFFIX = {"task": ".yaml", "person": ".yaml", "room": ".yaml", "robot": ".yaml",
 
 def _case(fmt: str, mut: Mutation, via_cli: bool, syntax: str) -> Case:
     content = mut.content if mut.content is not None else dump(mut.doc, syntax)
+    if len(mut.note) > 300:  # a 20,000-character value in the note helps no one
+        mut = Mutation(mut.doc, mut.expect, mut.note[:297] + "...", mut.content, mut.names,
+                       mut.expect_loader)
     if via_cli:
         return Case(f"via_cli:{fmt}", mut.expect, argv=COMMANDS[fmt], content=content,  # type: ignore[arg-type]
                     suffix=SUFFIX[fmt], names=mut.names, note=mut.note)
