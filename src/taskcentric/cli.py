@@ -31,11 +31,48 @@ ARMS = ("left", "right")
 SEED_HELP = f"random seed, a whole number in [0, {ca.SEED_MAX}] (default 0)"
 
 
+class _Default:
+    """A flag's default, wrapped so argparse can tell "not given" from "given the default
+    value": its mutually exclusive groups test ``value is not default``, which misses
+    ``--workers 1`` (a cached int) and ``--person male_50th`` given in-process."""
+
+    def __init__(self, value: object) -> None:
+        self.value = value
+
+    def __repr__(self) -> str:
+        return repr(self.value)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports a mistake on one line (with the valid choices) and exits 2."""
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]) -> object:  # type: ignore[override]
+        value = super()._get_values(action, arg_strings)
+        if action.nargs is None and isinstance(value, list) and not value:
+            # argparse drops a value of '--' and hands the flag an empty list
+            flag = "/".join(action.option_strings) or action.dest
+            self.error(f"argument {flag}: '--' is not a value")
+        return value
+
+    def parse_known_args(self, args=None, namespace=None):  # type: ignore[override]
+        wrapped = []
+        for group in self._mutually_exclusive_groups:
+            for action in group._group_actions:
+                if action.default is not None and not isinstance(action.default, _Default):
+                    action.default = _Default(action.default)
+                    wrapped.append(action)
+        try:
+            ns, extras = super().parse_known_args(args, namespace)
+        finally:
+            for action in wrapped:
+                action.default = action.default.value
+        for key, value in vars(ns).items():
+            if isinstance(value, _Default):
+                setattr(ns, key, value.value)
+        return ns, extras
 
 
 def _floats(text: str, n: int, name: str) -> np.ndarray:
@@ -490,6 +527,30 @@ def cmd_reproduce_chapter2(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce_chapter3(args: argparse.Namespace) -> int:
+    """The Chapter 3 study (taskcentric.bedside.study); exit 1 if a job raised."""
+    import shlex
+
+    from taskcentric.bedside.study import environment_note, run_study, study_summary
+    from taskcentric.progress import Progress
+
+    out = _out_dir(args.out)
+    command = shlex.join(["taskcentric", "reproduce", "chapter3", "--budget", args.budget,
+                          "--seed", str(args.seed), "--workers", str(args.workers), "--out",
+                          args.out])
+    print(f"taskcentric: chapter 3 study ({args.budget}) into {out}; {environment_note()}",
+          file=sys.stderr)
+    bar = Progress(None, "chapter 3 study")
+    res = run_study(out, budget=args.budget, seed=args.seed, workers=args.workers,
+                    progress=lambda d, n, note: bar.update(d, f"of {n} {note}"),
+                    command=command)
+    bar.close()
+    print(study_summary(res))
+    print(f"wrote {out / 'report.md'} and its tables and figures ({res.computed} runs "
+          f"computed, {res.wall_seconds:.0f} s)")
+    return 1 if res.errors else 0
+
+
 # ---------------------------------------------------------------------------- parser
 
 
@@ -658,6 +719,16 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--scheduler", type=ca.path_arg, help="a Dask scheduler, tcp://HOST:PORT")
     c2.add_argument("--out", required=True, type=ca.path_arg, help="directory for the study")
     c2.set_defaults(func=cmd_reproduce_chapter2)
+    c3 = rsub2.add_parser("chapter3", help="the bedside system: head estimation, mannequin "
+                          "study (Tables 3.1/3.2), randomized trials, home study, faults")
+    c3.add_argument("--budget", choices=("quick", "paper"), default="paper",
+                    help="paper (default): the dissertation's trials, >= 100 randomized trials "
+                         "per cell, 9-sample robust lookups; quick: a CI-sized run")
+    c3.add_argument("--seed", type=ca.seed_arg, default=0, help=SEED_HELP)
+    c3.add_argument("--workers", type=ca.workers_arg, default=1,
+                    help="local worker processes (1..256)")
+    c3.add_argument("--out", required=True, type=ca.path_arg, help="directory for the study")
+    c3.set_defaults(func=cmd_reproduce_chapter3)
 
     si = ssub.add_parser("info", help="the scene's parameter map")
     scene_args(si)

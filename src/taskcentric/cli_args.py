@@ -38,6 +38,9 @@ SEED_MAX = 2**32 - 1
 # how far (as a share of the room's span) a radian --bound may reach beyond the
 # room's range before it is taken for degrees given to the wrong flag
 RADIAN_SLACK = 0.1
+# a length --bound may reach this many room spans beyond the room's range (it is clipped to
+# the room's range; farther than that it is a mistake, not a narrowing)
+LENGTH_SLACK = 1.0
 FLAG_NOUNS = {"--env": "room", "--envs": "room", "--person": "person", "--robot": "robot",
               "--task": "task"}
 ANGULAR_ROBOT = {"base_theta": True, "base_x": False, "base_y": False, "torso": False}
@@ -275,6 +278,10 @@ def parse_bounds(scene, radians: Sequence[str] | None, degrees: Sequence[str] | 
             if hi < rlo or lo > rhi:
                 raise InvalidInputError(f"{flag} {name}", rng,
                                         f"a range overlapping the room's {room}")
+            far = LENGTH_SLACK * (rhi - rlo)  # a length range far beyond the room's: a typo
+            if not angular and (lo < rlo - far or hi > rhi + far):
+                raise InvalidInputError(f"{flag} {name}", rng,
+                                        f"a range within (or near) the room's {room}")
             lo, hi = max(lo, rlo), min(hi, rhi)
             c = (task_constraints or {}).get(name)
             if c is not None:

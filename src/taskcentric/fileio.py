@@ -149,6 +149,30 @@ def load_yaml(text: str, source: str) -> Any:
         raise ModelFileError(source, f"nesting deeper than {MAX_DEPTH} levels") from None
 
 
+def read_json(path: str | os.PathLike[str], *, kind: str = "file",
+              max_bytes: int = 256 * 1024 * 1024) -> Any:
+    """:func:`read_text` then a JSON parse; a syntax error or absurd nesting is refused."""
+    import json
+
+    text = read_text(path, kind=kind, max_bytes=max_bytes)
+
+    def no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, v in pairs:
+            if k in out:
+                raise ModelFileError(str(path), f"duplicate key {_short(k)} in a JSON object")
+            out[k] = v
+        return out
+
+    try:
+        return json.loads(text, object_pairs_hook=no_duplicates)
+    except json.JSONDecodeError as e:
+        raise ModelFileError(str(path), f"not valid JSON (line {e.lineno}, column {e.colno}): "
+                                        f"{e.msg}") from None
+    except RecursionError:
+        raise ModelFileError(str(path), "JSON nested too deeply") from None
+
+
 def read_yaml(path: str | os.PathLike[str], *, kind: str = "file") -> Any:
     """:func:`read_text` then :func:`load_yaml`."""
     return load_yaml(read_text(path, kind=kind), str(path))

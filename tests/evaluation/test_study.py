@@ -59,7 +59,7 @@ def test_quick_study_of_two_tasks_with_every_method_writes_outputs_and_resumes(t
     (["--envs", "kitchen"], "bed_no_wall"),
     (["--tasks", "nose"], "wiping_mouth"),
     (["--methods", "toc,magic"], "capability_map"),
-    (["--trials", "0"], "positive"),
+    (["--trials", "0"], r"--trials.*\[1, 1000000\]"),
     (["--budget", "huge"], "quick"),
 ])
 def test_bad_study_input_writes_nothing(tmp_path, capsys, args, pattern):

@@ -309,7 +309,7 @@ def test_a_lookup_with_configs_outside_the_room_is_refused_even_with_a_fresh_che
         d[last] = value
 
     _edit(lookup_file, edit, fresh_checksum=True)
-    with pytest.raises(ModelFileError, match=problem):
+    with pytest.raises((ModelFileError, InvalidInputError), match=problem):
         ConfigLookup.load(lookup_file)
 
 

@@ -8,12 +8,15 @@ checked against the room when the result is evaluated.
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
-from pydantic import ConfigDict, Field
+from pydantic import ConfigDict, Field, Strict
 
 from taskcentric.schemas.common import Coordinate, FileModel, Finite, Name, bounded
-from taskcentric.schemas.room import Angle, AngleDeg
+from taskcentric.schemas.room import Angle, AngleDeg, ParameterName
+
+Source = Annotated[str, Strict(), Field(min_length=1, max_length=4096)]
+"""A built-in name or a file path."""
 
 
 class Base(FileModel):
@@ -35,10 +38,17 @@ class Config(FileModel):
     """One configuration: base, torso height and furniture."""
 
     base: Base
-    torso: bounded(0.0, 2.0, unit="m")
+    torso: Coordinate  # the room's own bounds are checked when the result is evaluated
     bed: Bed | None = None
     furniture: dict[Name, Finite] | None = Field(
         default=None, description="other controllable furniture DoFs [m, rad]")
+
+
+class Checksum(FileModel):
+    """What taskcentric wrote: a digest per checked field."""
+
+    algorithm: Literal["sha256"]
+    fields: dict[Name, Name]
 
 
 class ResultFile(FileModel):
@@ -55,5 +65,12 @@ class ResultFile(FileModel):
     seed: Annotated[int, Field(ge=0, lt=2**32)] | None = None
     version: Name | None = None
     method: Name | None = None
-    checksum: Name | None = Field(default=None, description="digest of the decisive fields, "
-                                  "written by taskcentric; a mismatch means the file was edited")
+    task_source: Source | None = Field(default=None, description="the task file or name")
+    env_source: Source | None = Field(default=None, description="the room file or name")
+    person: Source | None = Field(default=None, description="the person file or name")
+    uncontrollable: dict[ParameterName, Finite] | None = Field(
+        default=None, description="where the person was taken to be [m, rad]")
+    checksum: Checksum | None = Field(
+        default=None, description="digests of the fields toc evaluate reads, written by "
+        "taskcentric; a mismatch means the file was edited (delete it to evaluate "
+        "hand-chosen configurations on purpose)")

@@ -152,6 +152,37 @@ def optimize(
     }
 
 
+def _result_inputs(result: Mapping[str, Any], scene: Scene | None, source: str | None):
+    """The task and exact scene a result names, each checked against the name it records;
+    a problem names the result file and its field."""
+    from taskcentric.errors import TaskcentricError
+
+    def named(field: str, value: object, e: Exception) -> InvalidInputError:
+        why = str(e).split(": ", 1)[-1] if source and str(e).startswith(source) else str(e)
+        return InvalidInputError(field, value, f"a task, room or person taskcentric can load "
+                                 f"({why})", source=source)
+
+    task_src = result.get("task_source") or result["task"]
+    try:
+        spec = load_task(task_src)
+    except TaskcentricError as e:
+        raise named("task_source" if result.get("task_source") else "task", task_src, e) from None
+    if spec.name != result["task"]:
+        raise InvalidInputError("task", result["task"], f"{spec.name!r}, the name of the task "
+                                f"in task_source ({task_src})", source=source)
+    env_src = result.get("env_source") or result["env"]
+    person = result.get("person") or "male_50th"
+    if scene is None:
+        try:
+            scene = make_scene(env_src, person, variant="exact")
+        except TaskcentricError as e:
+            raise named("env_source/person", f"{env_src}, {person}", e) from None
+    if scene.room.name != result["env"]:
+        raise InvalidInputError("env", result["env"], f"{scene.room.name!r}, the name of the "
+                                f"room in env_source ({env_src})", source=source)
+    return spec, scene
+
+
 def evaluate(
     result: Mapping[str, Any],
     *,
@@ -171,10 +202,9 @@ def evaluate(
     """
     if error_model not in ERROR_MODELS:
         raise InvalidInputError("--error-model", error_model, choices=ERROR_MODELS)
-    spec = load_task(result.get("task_source", result["task"]))
-    scene = scene or make_scene(result.get("env_source", result["env"]),
-                                result.get("person", "male_50th"), variant="exact")
-    configs = parse_configs(result.get("configs"), config_bounds(scene))
+    source = result.get("__source__")
+    spec, scene = _result_inputs(result, scene, source)
+    configs = parse_configs(result.get("configs"), config_bounds(scene), source=source)
     return monte_carlo(scene, spec, configs, trials=trials, seed=seed,
                        nominal=result.get("uncontrollable") or None, progress=progress,
                        **ERROR_MODELS[error_model])

@@ -245,10 +245,11 @@ class ConfigLookup(BaseEstimator):
             raise ModelFileError(
                 str(p), "no such lookup file (write one with 'taskcentric toc build')"
             )
-        try:
-            doc = json.loads(p.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise ModelFileError(str(p), f"not a JSON lookup file ({e})") from None
+        from taskcentric.fileio import read_json
+        from taskcentric.schemas.common import validate
+        from taskcentric.schemas.lookup import LookupFile
+
+        doc = read_json(p, kind="lookup file", max_bytes=64 * 1024 * 1024)
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             got = doc.get("format") if isinstance(doc, dict) else type(doc).__name__
             raise ModelFileError(str(p), f"format is {got!r}, expected {FORMAT!r}")
@@ -262,16 +263,7 @@ class ConfigLookup(BaseEstimator):
         if doc.get("checksum") != _checksum(doc):
             what = "has no checksum" if "checksum" not in doc else "does not match its checksum"
             raise ModelFileError(str(p), f"{what}: edited by hand or damaged; {REBUILD}")
-        for field, kind in (
-            ("feature_names", list),
-            ("X", list),
-            ("results", list),
-            ("n_neighbors", int),
-        ):
-            if not isinstance(doc.get(field), kind):
-                raise ModelFileError(str(p), f"field {field!r} is missing or not a {kind.__name__}")
-        if not all(isinstance(r, dict) for r in doc["results"]):
-            raise ModelFileError(str(p), "field 'results' must hold one result object per sample")
+        validate(LookupFile, doc, str(p))  # the fields' types, finite numbers
         try:
             X = np.array(doc["X"], dtype=float).reshape(len(doc["X"]), len(doc["feature_names"]))
         except (TypeError, ValueError):
@@ -282,8 +274,17 @@ class ConfigLookup(BaseEstimator):
         if doc.get("problem") is not None:
             try:
                 problem = Problem.from_json(doc["problem"])
-            except ValueError as e:
+            except (TypeError, ValueError, OverflowError) as e:
                 raise ModelFileError(str(p), f"field 'problem': {e}; {REBUILD}") from None
+            room = problem.contents.get("room") if isinstance(problem.contents, dict) else None
+            params = room.get("parameters") if isinstance(room, dict) else None
+            if isinstance(params, dict):  # the features are the room's uncontrollable DoFs
+                sampled = sorted(k for k, v in params.items()
+                                 if isinstance(v, dict) and v.get("role") == "uncontrollable")
+                if sorted(doc["feature_names"]) != sampled:
+                    raise ModelFileError(str(p), f"field 'feature_names' {doc['feature_names']} "
+                                                 f"are not the room's uncontrollable parameters "
+                                                 f"{sampled}; {REBUILD}")
             if check_inputs:
                 found = differences(problem, current_problem(problem))
                 if found:

@@ -46,6 +46,7 @@ FIELD_DIGEST_HEX = 16
 # fixed-variable window is 1e-9; JSON and degree round trips add rounding)
 BOUNDS_TOLERANCE = 1e-6
 
+MAX_RESULT_BYTES = 8 * 1024 * 1024  # a result is a few kB; its run records a few 100 kB
 FURNITURE_KEYS = {"bed/height": "height", "bed/head_rest": "head_rest"}
 
 
@@ -164,7 +165,7 @@ def write_result(path: str | Path, result: Mapping[str, Any]) -> None:
     """Write ``result`` as JSON with its checksum, atomically (a crash leaves the old file)."""
     from taskcentric.fileio import atomic_write_text
 
-    doc = {k: v for k, v in result.items() if k != "checksum"}
+    doc = {k: v for k, v in result.items() if k != "checksum" and not k.startswith("__")}
     doc["checksum"] = result_checksum(doc)
     atomic_write_text(path, json.dumps(doc, indent=2))
 
@@ -173,24 +174,22 @@ def read_result(path: str | Path) -> dict[str, Any]:
     """A result file, checked: JSON, the fields ``toc evaluate`` needs, the checksum
     (if it has one) and finite configurations (their bounds need the room: see
     :func:`~taskcentric.toc.api.evaluate`)."""
+    from taskcentric.fileio import read_json
+    from taskcentric.schemas.common import validate
+    from taskcentric.schemas.result import ResultFile
+
     p = Path(path)
     if not p.is_file():
         raise ModelFileError(
             str(p), "no such result file (write one with 'taskcentric toc optimize ... --out DIR')"
         )
-    try:
-        d = json.loads(p.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise ModelFileError(str(p), f"not valid JSON: {e}") from None
+    d = read_json(p, kind="result file", max_bytes=MAX_RESULT_BYTES)
     if not isinstance(d, dict):
         raise ModelFileError(str(p), f"a result must be a JSON object, not {type(d).__name__}")
-    for key in ("task", "env", "configs"):
-        if key not in d:
-            raise ModelFileError(str(p), f"missing field '{key}'; is this a TOC result.json?")
-    if not isinstance(d["configs"], list) or not d["configs"]:
-        raise ModelFileError(str(p), "'configs' must be a non-empty list")
+    validate(ResultFile, d, str(p))  # types, units and ranges of what is read back
     check_result_checksum(d, str(p))
     parse_configs(d["configs"], source=str(p))
+    d["__source__"] = str(p)  # where it was read, for messages (not part of the file)
     return d
 
 
