@@ -36,7 +36,10 @@ class InvalidInputError(TaskcentricError, ValueError):
         where = f"{source}: " if source else ""
         if self.choices is not None:
             expected = "one of: " + ", ".join(self.choices)
-        msg = f"{where}{name} = {value!r} is not valid"
+        shown = repr(value)
+        if len(shown) > 120:  # never print a huge value (a file, an expanded YAML alias)
+            shown = f"{shown[:80]}...{shown[-20:]} ({len(shown)} characters)"
+        msg = f"{where}{name} = {shown} is not valid"
         if expected:
             msg += f"; expected {expected}"
         self.expected = expected

@@ -37,6 +37,15 @@ MAX_DEPTH = 32  # nesting of mappings and lists
 MAX_NUMBER_DIGITS = 30  # longer integer literals are refused (a float holds ~17)
 
 
+def is_file(path: str | os.PathLike[str]) -> bool:
+    """``Path(path).is_file()``, False instead of an error for a name the system cannot
+    even look up (too long, a NUL byte)."""
+    try:
+        return Path(path).is_file()
+    except (OSError, ValueError):
+        return False
+
+
 def read_text(path: str | os.PathLike[str], *, kind: str = "file",
               max_bytes: int = MAX_FILE_BYTES) -> str:
     """The UTF-8 text of ``path``; a missing, unreadable, huge or non-UTF-8 file is refused.

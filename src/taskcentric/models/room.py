@@ -59,7 +59,7 @@ from typing import Any, Literal
 import mujoco
 
 from taskcentric.errors import InvalidInputError, UnknownNameError
-from taskcentric.fileio import read_yaml
+from taskcentric.fileio import is_file, read_yaml
 from taskcentric.models import furniture as fu
 from taskcentric.schemas.common import validate
 
@@ -192,7 +192,7 @@ def load_room(name_or_path: str | os.PathLike[str]) -> Room:
     path = Path(text)
     if text in list_rooms():
         path = ROOMS_DIR / f"{text}.yaml"
-    elif not path.suffix and os.sep not in text and not path.exists():
+    elif not path.suffix and os.sep not in text and not is_file(path):
         raise UnknownNameError("room", text, list_rooms())
     return room_from_dict(read_yaml(path, kind="room file"), source=str(path))
 

@@ -189,8 +189,33 @@ def read_result(path: str | Path) -> dict[str, Any]:
     validate(ResultFile, d, str(p))  # types, units and ranges of what is read back
     check_result_checksum(d, str(p))
     parse_configs(d["configs"], source=str(p))
+    check_sources(d, str(p))
     d["__source__"] = str(p)  # where it was read, for messages (not part of the file)
     return d
+
+
+def check_sources(d: Mapping[str, Any], source: str) -> None:
+    """The task, room and person a result names can be loaded, and the task's and room's
+    names are the ones the result records (a renamed field is an edited result)."""
+    from taskcentric.errors import TaskcentricError
+    from taskcentric.models.human import load_person
+    from taskcentric.models.room import load_room
+    from taskcentric.tasks import load_task
+
+    checks = (("task_source" if d.get("task_source") else "task", d.get("task_source")
+               or d["task"], load_task, "task"),
+              ("env_source" if d.get("env_source") else "env", d.get("env_source") or d["env"],
+               load_room, "env"),
+              ("person", d.get("person") or "male_50th", load_person, None))
+    for field, value, load, name_field in checks:
+        try:
+            obj = load(value)
+        except TaskcentricError as e:
+            raise InvalidInputError(field, value, f"a task, room or person taskcentric can load "
+                                    f"({e})", source=source) from None
+        if name_field is not None and obj.name != d[name_field]:
+            raise InvalidInputError(name_field, d[name_field], f"{obj.name!r}, the name in "
+                                    f"{field} ({value})", source=source)
 
 
 def check_result_checksum(d: Mapping[str, Any], source: str) -> None:

@@ -8,7 +8,7 @@ from importlib import resources
 from pathlib import Path
 
 from taskcentric.errors import ModelFileError, UnknownNameError
-from taskcentric.fileio import read_yaml
+from taskcentric.fileio import is_file, read_yaml
 from taskcentric.models.human.dimensions import (
     BodyDimensions,
     Sex,
@@ -68,7 +68,7 @@ def load_person(path_or_name: str | Path) -> PersonProfile:
             the field, the value and what would be valid).
     """
     path = Path(path_or_name)
-    if not path.is_file():
+    if not is_file(path):
         name = str(path_or_name)
         builtins = builtin_people()
         if name not in builtins:
