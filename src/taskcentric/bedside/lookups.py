@@ -28,8 +28,13 @@ import numpy as np
 from taskcentric.bedside.system import Selection
 from taskcentric.errors import InvalidInputError
 
-SAMPLES = {"quick": 9, "paper": 25}  # 3 x 3 / 5 x 5 grids over the person's offsets
-METHOD = "toc_robust"
+# per budget: samples of the person's offsets (1: the person centred; 9: a 3 x 3 grid over
+# +-15 cm), TOC's method, and the search budget of each sample's optimization. Measured
+# per sample on this machine (one core): toc 4-13 s, toc_robust 15-60 s at the quick
+# search; toc_robust at the paper search ~500 s, too much for 9 lookups of 9 samples.
+SAMPLES = {"quick": 1, "paper": 9}
+METHOD = {"quick": "toc", "paper": "toc_robust"}
+SEARCH = {"quick": "quick", "paper": "quick"}
 
 
 def cache_dir() -> Path:
@@ -79,7 +84,8 @@ def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
 
     if budget not in SAMPLES:
         raise InvalidInputError("--budget", budget, choices=SAMPLES)
-    problem = sweep_problem(task, room, person=person, budget=budget, method=METHOD,
+    method, search = METHOD[budget], SEARCH[budget]
+    problem = sweep_problem(task, room, person=person, budget=search, method=method,
                             max_configs=2, seed=seed)
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
@@ -94,7 +100,7 @@ def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
     samples = sample_uncontrollable(scene, SAMPLES[budget], seed)
     with ResultStore(folder / f"{stem}.sqlite", problem) as store:
         report = run_sweep(task, room, person=person, samples=samples, store=store,
-                           budget=budget, seed=seed, max_configs=2, method=METHOD,
+                           budget=search, seed=seed, max_configs=2, method=method,
                            workers=workers, progress=progress)
         lookup = ConfigLookup.from_store(store, keys=report.keys)
     lookup.save(lookup_path)

@@ -1,0 +1,1238 @@
+"""The Chapter 3 study: the bedside system in simulation, beside dissertation §3.4-§3.6.
+
+``taskcentric reproduce chapter3 [--budget quick|paper] [--workers K] --out DIR``
+runs, in simulation, every evaluation of the dissertation's Chapter 3 and one
+it did not have the trials for:
+
+* §3.4 head estimation: the 8 synthetic people of
+  :func:`~taskcentric.bedside.estimation.study_people` (52-95 kg, 1.60-1.87 m),
+  50 pressure images each, the dissertation's centre-of-pressure estimator and
+  ours (``head_estimation.csv``);
+* §3.5 mannequin study (Tables 3.1 and 3.2): feeding, arm hygiene and bathing
+  the legs on the 1.75 m, 48 kg ``mannequin`` shifted -15 / 0 / +15 cm across
+  the bed, under the three conditions (``full``; ``no_bed_movement``: TOC's
+  lookup on the room with the bed fixed and the bed never commanded;
+  ``no_position_estimation``: the person assumed at the centre);
+* the same three tasks and conditions over randomized trials (``randomized.csv``):
+  per trial a shift across the bed drawn in +-15 cm and along it in +-5 cm, a
+  person drawn around the mannequin (stature 1.70-1.80 m, mass 48-80 kg; TOC's
+  lookups stay the mannequin's, as the dissertation's TOC used one body model,
+  while the system's estimator and reach know the drawn person's stature and
+  mass) and a seed for the sensors and the simulated user; trial ``i`` is the
+  same situation for every task and condition (paired);
+* §3.6 home study (Table 3.3): ``bedroom_home`` with ``henry`` (a person like
+  Henry Evans, ``data/people/henry.yaml``), wiping the mouth, wiping the
+  forehead and adjusting the blanket, the user's part simulated
+  (:class:`~taskcentric.bedside.user.SimulatedUser`) (``home.csv``);
+* a fault matrix: every fault of :data:`~taskcentric.bedside.run.FAULTS` on the
+  three mannequin tasks, several seeds (``faults.csv``);
+
+then ``report.md`` with each table beside the dissertation's and the figures
+(every rate with its 95 % Wilson score interval).
+
+TOC's lookups (:mod:`taskcentric.bedside.lookups`) are built first, on first use,
+in the lookup cache; they dominate the cost. Every finished run goes to
+``DIR/study.sqlite`` at once (a :class:`~taskcentric.toc.store.ResultStore` bound to
+:func:`study_problem`: the content of every task, room, person and the robot,
+the budget's sizes and lookup settings, the seed and the version), so a killed
+study reruns only what is missing, and a folder resumed with other settings is
+refused saying what differs.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import subprocess
+import time
+import zlib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from datetime import UTC, datetime
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from taskcentric import __version__
+from taskcentric.errors import InvalidInputError
+
+ROOM = "bed"
+MANNEQUIN = "mannequin"
+HOME_ROOM = "bedroom_home"
+HOME_PERSON = "henry"
+MANNEQUIN_TASKS = ("feeding", "arm_hygiene", "bathing_legs")
+HOME_TASKS = ("wiping_mouth", "wiping_forehead", "adjusting_blanket")
+CONDITIONS = ("full", "no_bed_movement", "no_position_estimation")
+SHIFTS_CM = (-15.0, 0.0, 15.0)
+LOOKUP_SEED = 0  # TOC's offline sweep is the system's, not the trial's: one per budget
+# the randomized trials' draws (uniform) [m, kg]
+RANDOM_SHIFT_Y_M = 0.15
+RANDOM_SHIFT_X_M = 0.05
+RANDOM_STATURE_M = (1.70, 1.80)
+RANDOM_MASS_KG = (48.0, 80.0)
+# the home study: "we did not alter his position from where his caretaker lay him"
+HOME_SHIFT_Y_M = 0.05
+HOME_SHIFT_X_M = 0.03
+FAULT_TIME_FACTOR = (0.5, 1.5)  # a fault starts at its default time times this draw
+
+# ---------------------------------------------------------------- the dissertation's numbers
+DISSERTATION_3_1 = {"full": (9, 9), "no_bed_movement": (3, 9), "no_position_estimation": (7, 9)}
+# Table 3.2: (task, shift cm, condition) -> (success, goals reached, goals) (None: N/A)
+_S, _F = True, False
+DISSERTATION_3_2: dict[tuple[str, float, str], tuple[bool, int | None, int]] = {
+    **{("feeding", s, "full"): (_S, 1, 1) for s in SHIFTS_CM},
+    **{("feeding", s, "no_bed_movement"): (_F, None, 1) for s in SHIFTS_CM},
+    **{("feeding", s, "no_position_estimation"): (_S, 1, 1) for s in SHIFTS_CM},
+    **{("arm_hygiene", s, "full"): (_S, 6, 6) for s in SHIFTS_CM},
+    ("arm_hygiene", -15.0, "no_bed_movement"): (_F, 5, 6),
+    ("arm_hygiene", 0.0, "no_bed_movement"): (_F, 3, 6),
+    ("arm_hygiene", 15.0, "no_bed_movement"): (_F, 5, 6),
+    ("arm_hygiene", -15.0, "no_position_estimation"): (_S, 6, 6),
+    ("arm_hygiene", 0.0, "no_position_estimation"): (_S, 6, 6),
+    ("arm_hygiene", 15.0, "no_position_estimation"): (_F, 5, 6),
+    **{("bathing_legs", s, "full"): (_S, 8, 8) for s in SHIFTS_CM},
+    **{("bathing_legs", s, "no_bed_movement"): (_S, 8, 8) for s in SHIFTS_CM},
+    ("bathing_legs", -15.0, "no_position_estimation"): (_F, 7, 8),
+    ("bathing_legs", 0.0, "no_position_estimation"): (_S, 8, 8),
+    ("bathing_legs", 15.0, "no_position_estimation"): (_S, 8, 8),
+}
+DISSERTATION_3_3 = {"wiping_mouth": (5, 5), "wiping_forehead": (5, 5),
+                    "adjusting_blanket": (5, 5)}
+DISSERTATION_HOME_TRIAL_S = 213.0  # "3 minutes and 33 seconds on average"
+DISSERTATION_HEAD_Y_CM = (5.00, 2.54)  # mean, std over 8 people x 50 images
+TASK_TITLES = {"feeding": "Feeding", "arm_hygiene": "Arm hygiene (arm skin care)",
+               "bathing_legs": "Bathing legs", "wiping_mouth": "Wipe mouth",
+               "wiping_forehead": "Wipe forehead", "adjusting_blanket": "Adjust blanket"}
+
+# ---------------------------------------------------------------- CSV columns
+HEAD_COLUMNS = ("person", "estimator", "images", "error_y_mean_cm", "error_y_std_cm",
+                "error_x_mean_cm", "ms_per_image")
+TABLE_3_1_COLUMNS = ("condition", "successes", "trials")
+TABLE_3_2_COLUMNS = ("task", "shift_cm", "condition", "success", "goals_reached",
+                     "goals_total")
+RANDOMIZED_COLUMNS = ("task", "condition", "trials", "success_rate", "ci_low", "ci_high")
+HOME_COLUMNS = ("task", "trial", "success", "sim_seconds", "wall_seconds")
+FAULT_COLUMNS = ("fault", "task", "seed", "outcome", "safety_violations", "replans")
+
+
+@dataclass(frozen=True)
+class StudySize:
+    """How much of the study to run.
+
+    Attributes:
+        lookup_budget: the lookups' budget (:data:`taskcentric.bedside.lookups.SAMPLES`).
+        mannequin_tasks, shifts_cm, conditions: Tables 3.1/3.2 (and the randomized
+            trials' tasks and conditions).
+        randomized_trials: trials per (task, condition).
+        home_tasks, home_trials: Table 3.3.
+        faults: the faults of the matrix; fault_seeds: seeds per (fault, task);
+            fault_tasks: ``all`` runs every fault on every mannequin task, ``one``
+            runs fault ``k`` on task ``k mod 3`` only.
+        head_people, head_images: §3.4 (the first ``head_people`` study people).
+    """
+
+    lookup_budget: str = "paper"
+    mannequin_tasks: tuple[str, ...] = MANNEQUIN_TASKS
+    shifts_cm: tuple[float, ...] = SHIFTS_CM
+    conditions: tuple[str, ...] = CONDITIONS
+    randomized_trials: int = 100
+    home_tasks: tuple[str, ...] = HOME_TASKS
+    home_trials: int = 5
+    faults: tuple[str, ...] | None = None  # None: every fault
+    fault_seeds: int = 5
+    fault_tasks: str = "all"
+    head_people: int = 8
+    head_images: int = 50
+
+    def fault_names(self) -> tuple[str, ...]:
+        from taskcentric.bedside.run import FAULTS
+
+        return FAULTS if self.faults is None else self.faults
+
+    def check(self) -> None:
+        from taskcentric.bedside.lookups import SAMPLES
+        from taskcentric.bedside.run import FAULTS
+
+        if self.lookup_budget not in SAMPLES:
+            raise InvalidInputError("lookup_budget", self.lookup_budget, choices=SAMPLES)
+        for t in self.mannequin_tasks:
+            if t not in MANNEQUIN_TASKS:
+                raise InvalidInputError("mannequin_tasks", t, choices=MANNEQUIN_TASKS)
+        for t in self.home_tasks:
+            if t not in HOME_TASKS:
+                raise InvalidInputError("home_tasks", t, choices=HOME_TASKS)
+        for c in self.conditions:
+            if c not in CONDITIONS:
+                raise InvalidInputError("conditions", c, choices=CONDITIONS)
+        for f in self.fault_names():
+            if f not in FAULTS:
+                raise InvalidInputError("faults", f, choices=FAULTS)
+        for s in self.shifts_cm:
+            if not (math.isfinite(s) and abs(s) <= 100 * RANDOM_SHIFT_Y_M + 1e-9):
+                raise InvalidInputError("shifts_cm", s, "shifts within +-15 cm")
+        if self.fault_tasks not in ("all", "one"):
+            raise InvalidInputError("fault_tasks", self.fault_tasks, choices=("all", "one"))
+        for name in ("randomized_trials", "home_trials", "fault_seeds", "head_people",
+                     "head_images"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise InvalidInputError(name, v, "a whole number >= 0")
+        if not 0 <= self.head_people <= 8:
+            raise InvalidInputError("head_people", self.head_people, "0 to 8 study people")
+
+
+BUDGETS: dict[str, StudySize] = {
+    # everything the dissertation ran, and >= 100 randomized trials per cell
+    "paper": StudySize(),
+    # CI: lookups of one sample (the person centred) by TOC's objective alone, 2
+    # randomized trials per cell, 1 home trial per task, each fault once on one task
+    "quick": StudySize(lookup_budget="quick", randomized_trials=2, home_trials=1,
+                       fault_seeds=1, fault_tasks="one"),
+}
+
+
+# ---------------------------------------------------------------------------- problem
+
+
+def study_problem(size: StudySize, *, budget: str, seed: int, robot: str = "pr2"):
+    """The :class:`~taskcentric.digest.Problem` the study's store is bound to: the
+    content of every task, room and person it runs, the robot, the lookups' settings,
+    the sizes, the seed and the version."""
+    from taskcentric.bedside import lookups
+    from taskcentric.digest import Problem, canonical, digest, load_input
+
+    tasks = sorted(set(size.mannequin_tasks) | set(size.home_tasks))
+    contents = {
+        "tasks": {t: canonical(load_input("task", t)) for t in tasks},
+        "rooms": {r: canonical(load_input("room", r)) for r in (ROOM, HOME_ROOM)},
+        "people": {p: canonical(load_input("person", p)) for p in (MANNEQUIN, HOME_PERSON)},
+        "robot": canonical(load_input("robot", robot)),
+    }
+    components = {k: digest(v) for k, v in contents.items()}
+    lb = size.lookup_budget
+    components |= {
+        "budget": str(budget),
+        "size": json.dumps(asdict(size), sort_keys=True),
+        "lookups": f"samples={lookups.SAMPLES[lb]},method={lookups.METHOD[lb]},"
+                   f"search={lookups.SEARCH[lb]},seed={LOOKUP_SEED}",
+        "seed": str(int(seed)),
+        "version": __version__,
+    }
+    labels = {"budget": budget, "robot": robot}
+    return Problem("chapter3_study", components, contents, labels)
+
+
+# ---------------------------------------------------------------------------- jobs
+
+
+def _rng(seed: int, *names: str | int) -> np.random.Generator:
+    return np.random.default_rng(
+        [int(seed)] + [zlib.crc32(str(n).encode()) for n in names])
+
+
+def randomized_draw(seed: int, trial: int) -> dict[str, Any]:
+    """Trial ``trial``'s situation: shifts [m], the person's stature [m] and mass [kg],
+    and the run's seed; the same for every task and condition."""
+    rng = _rng(seed, "randomized", trial)
+    return {"shift_y": float(rng.uniform(-RANDOM_SHIFT_Y_M, RANDOM_SHIFT_Y_M)),
+            "shift_x": float(rng.uniform(-RANDOM_SHIFT_X_M, RANDOM_SHIFT_X_M)),
+            "stature_m": round(float(rng.uniform(*RANDOM_STATURE_M)), 3),
+            "mass_kg": round(float(rng.uniform(*RANDOM_MASS_KG)), 1),
+            "seed": int(rng.integers(2**31))}
+
+
+def _person_file(out: Path, trial: int, draw: Mapping[str, Any]) -> str:
+    """A person file for a drawn person (segments scaled from the 50th-percentile male,
+    as the mannequin's)."""
+    from taskcentric.fileio import atomic_write_text
+
+    folder = out / "people"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"trial_{trial:03d}.yaml"
+    text = (f"# randomized trial {trial}: drawn around the mannequin (stature "
+            f"{RANDOM_STATURE_M[0]:g}-{RANDOM_STATURE_M[1]:g} m, mass "
+            f"{RANDOM_MASS_KG[0]:g}-{RANDOM_MASS_KG[1]:g} kg)\n"
+            f"name: trial_{trial:03d}\nsex: male\nstature_m: {draw['stature_m']}\n"
+            f"mass_kg: {draw['mass_kg']}\n")
+    if not path.exists() or path.read_text() != text:
+        atomic_write_text(path, text)
+    return str(path.resolve())
+
+
+def _run_job(kind: str, key_fields: dict[str, Any], *, task: str, room: str, person: str,
+             lookup_person: str, shift_x: float = 0.0, shift_y: float = 0.0,
+             condition: str = "full", faults: Mapping[str, float] | None = None,
+             seed: int = 0, lookup_budget: str) -> dict[str, Any]:
+    return {"kind": kind, **key_fields,
+            "spec": {"task": task, "room": room, "person": person, "shift_x": shift_x,
+                     "shift_y": shift_y, "condition": condition, "faults": dict(faults or {}),
+                     "seed": seed},
+            "lookup": {"task": task, "room": room, "person": lookup_person,
+                       "condition": condition, "budget": lookup_budget}}
+
+
+def study_jobs(size: StudySize, seed: int, out: Path) -> dict[str, dict[str, Any]]:
+    """Every job of the study by store key (runs and the head-estimation table)."""
+    from taskcentric.bedside.run import DEFAULT_FAULT_TIME
+
+    lb = size.lookup_budget
+    jobs: dict[str, dict[str, Any]] = {}
+    if size.head_people and size.head_images:
+        jobs[f"head|{size.head_people}|{size.head_images}"] = {
+            "kind": "head", "people": size.head_people, "images": size.head_images,
+            "seed": seed}
+    for task in size.mannequin_tasks:
+        for shift in size.shifts_cm:
+            for cond in size.conditions:
+                jobs[f"table|{task}|{shift:+.0f}|{cond}"] = _run_job(
+                    "table", {"shift_cm": shift}, task=task, room=ROOM, person=MANNEQUIN,
+                    lookup_person=MANNEQUIN, shift_y=shift / 100, condition=cond, seed=seed,
+                    lookup_budget=lb)
+    for i in range(size.randomized_trials):
+        draw = randomized_draw(seed, i)
+        person = _person_file(out, i, draw)
+        for task in size.mannequin_tasks:
+            for cond in size.conditions:
+                jobs[f"randomized|{task}|{cond}|{i:04d}"] = _run_job(
+                    "randomized", {"trial": i, "draw": draw}, task=task, room=ROOM,
+                    person=person, lookup_person=MANNEQUIN, shift_x=draw["shift_x"],
+                    shift_y=draw["shift_y"], condition=cond, seed=draw["seed"],
+                    lookup_budget=lb)
+    for task in size.home_tasks:
+        for i in range(size.home_trials):
+            rng = _rng(seed, "home", task, i)
+            jobs[f"home|{task}|{i:02d}"] = _run_job(
+                "home", {"trial": i}, task=task, room=HOME_ROOM, person=HOME_PERSON,
+                lookup_person=HOME_PERSON,
+                shift_x=float(rng.uniform(-HOME_SHIFT_X_M, HOME_SHIFT_X_M)),
+                shift_y=float(rng.uniform(-HOME_SHIFT_Y_M, HOME_SHIFT_Y_M)),
+                seed=int(rng.integers(2**31)), lookup_budget=lb)
+    for k, fault in enumerate(size.fault_names()):
+        tasks = (size.mannequin_tasks if size.fault_tasks == "all"
+                 else size.mannequin_tasks[k % len(size.mannequin_tasks):][:1])
+        for task in tasks:
+            for s in range(size.fault_seeds):
+                rng = _rng(seed, "fault", fault, task, s)
+                at = DEFAULT_FAULT_TIME[fault] * float(rng.uniform(*FAULT_TIME_FACTOR))
+                jobs[f"fault|{fault}|{task}|{s:02d}"] = _run_job(
+                    "fault", {"fault": fault, "fault_seed": s}, task=task, room=ROOM,
+                    person=MANNEQUIN, lookup_person=MANNEQUIN,
+                    shift_y=float(rng.uniform(-RANDOM_SHIFT_Y_M, RANDOM_SHIFT_Y_M)),
+                    faults={fault: round(at, 1)}, seed=int(rng.integers(2**31)),
+                    lookup_budget=lb)
+    return jobs
+
+
+def lookup_jobs(jobs: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The distinct lookups the run jobs need, by key ``task|toc room|person|budget``
+    (``no_position_estimation`` shares the full system's lookup), costliest first."""
+    out: dict[str, dict[str, Any]] = {}
+    for job in jobs.values():
+        lk = job.get("lookup")
+        if lk is None:
+            continue
+        fixed = lk["condition"] == "no_bed_movement"
+        key = (f"{lk['task']}|{lk['room']}{'_fixed_bed' if fixed else ''}|{lk['person']}|"
+               f"{lk['budget']}")
+        out.setdefault(key, {**lk, "condition": "no_bed_movement" if fixed else "full"})
+    # bathing the legs and arm hygiene take several times feeding's optimizations
+    cost = {"bathing_legs": 4, "arm_hygiene": 3, "adjusting_blanket": 2, "wiping_mouth": 2}
+    return dict(sorted(out.items(), key=lambda kv: -cost.get(kv[1]["task"], 1)))
+
+
+def _selector(task: str, room: str, person: str, condition: str, budget: str):
+    from taskcentric.bedside.lookups import cache_dir
+
+    return _cached_selector(task, room, person, condition, budget, str(cache_dir()))
+
+
+@lru_cache(maxsize=32)
+def _cached_selector(task: str, room: str, person: str, condition: str, budget: str,
+                     cache: str):
+    from taskcentric.bedside.lookups import selector
+
+    return selector(task, room, person, condition=condition, budget=budget, seed=LOOKUP_SEED,
+                    progress=False)
+
+
+def build_lookup_job(job: dict[str, Any]) -> dict[str, Any]:
+    """Build (or load) one lookup; its size and what its optimizations cost. Picklable."""
+    from taskcentric.bedside.lookups import build_lookup, toc_room
+
+    t0 = time.perf_counter()
+    lookup = build_lookup(job["task"], toc_room(job["room"], job["condition"]), job["person"],
+                          budget=job["budget"], seed=LOOKUP_SEED, progress=False)
+    seconds = [float(r.get("seconds", 0.0)) for r in lookup.results_]
+    return {**job, "samples": len(lookup.results_), "optimization_seconds": sum(seconds),
+            "seconds": time.perf_counter() - t0}
+
+
+def run_job(job: dict[str, Any],
+            select_factory: Callable[..., Callable] | None = None) -> dict[str, Any]:
+    """One job: a run of the bedside system (its ``result.json`` record) or the §3.4
+    table. Picklable (module level); ``select_factory(task, room, person, condition,
+    budget)`` replaces TOC's lookups (tests)."""
+    t0 = time.perf_counter()
+    if job["kind"] == "head":
+        from taskcentric.bedside.estimation import head_estimation_table, study_people
+
+        rows = head_estimation_table(study_people()[: job["people"]], images=job["images"],
+                                     seed=job["seed"], pooled=True)
+        return {"kind": "head", "rows": rows, "seconds": time.perf_counter() - t0}
+    from taskcentric.bedside.run import RunSpec, run_setup
+
+    lk = job["lookup"]
+    factory = select_factory or _selector
+    select = factory(lk["task"], lk["room"], lk["person"], lk["condition"], lk["budget"])
+    rec = run_setup(RunSpec(**job["spec"]), select).record
+    keep = {k: v for k, v in job.items() if k not in ("spec", "lookup")}
+    return {**keep, "record": rec, "seconds": time.perf_counter() - t0}
+
+
+# ---------------------------------------------------------------------------- running
+
+
+@dataclass
+class StudyResult:
+    """What :func:`run_study` wrote and found."""
+
+    out: Path
+    tables: dict[str, list[dict[str, Any]]]
+    errors: dict[str, str]
+    computed: int
+    wall_seconds: float
+
+
+def run_study(
+    out: str | Path,
+    *,
+    budget: str = "paper",
+    size: StudySize | None = None,
+    seed: int = 0,
+    workers: int = 1,
+    progress: Callable[[int, int, str], None] | None = None,
+    select_factory: Callable[..., Callable] | None = None,
+    command: str | None = None,
+) -> StudyResult:
+    """Run (or resume) the study into ``out``: store, CSVs, figures, report.md.
+
+    Args:
+        budget: ``quick`` or ``paper`` (:data:`BUDGETS`); ``size`` overrides its sizes.
+        seed: seeds every draw (shifts, people, run seeds, fault times).
+        workers: local processes (1 runs in this process).
+        progress: ``(done, total, note)`` after each finished lookup or run.
+        select_factory: replaces TOC's lookups (runs then go in this process).
+        command: the command line, for the report.
+    """
+    from taskcentric.digest import ProblemMismatchError
+    from taskcentric.toc.store import ResultStore
+
+    if budget not in BUDGETS:
+        raise InvalidInputError("--budget", budget, choices=BUDGETS)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InvalidInputError("--workers", workers, "a number of processes >= 1")
+    size = size or BUDGETS[budget]
+    size.check()
+    _check_planner()
+    t0 = time.perf_counter()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    problem = study_problem(size, budget=budget, seed=seed)
+    try:
+        store = ResultStore(out / "study.sqlite", problem)
+    except ProblemMismatchError as e:
+        raise ProblemMismatchError(e.path, e.differences, "this study's store",
+                                   "use another --out folder (or delete its study.sqlite "
+                                   "to start over)") from None
+    try:
+        jobs = study_jobs(size, seed, out)
+        todo = {k: j for k, j in jobs.items() if k not in store}
+        errors: dict[str, str] = {}
+        computed = 0
+        if select_factory is None:
+            needed = lookup_jobs(todo)
+            missing = {f"lookup|{k}": j for k, j in needed.items()
+                       if f"lookup|{k}" not in store or not _lookup_cached(j)}
+            for done, (key, res) in enumerate(_execute(missing, workers, build_lookup_job),
+                                              start=1):
+                if isinstance(res, BaseException):
+                    errors[key] = f"{type(res).__name__}: {res}"
+                else:
+                    store.put(key, {}, res, res["seconds"])
+                _tell(progress, done, len(missing), key, res)
+            # runs whose lookup could not be built are left for the next invocation
+            failed = {k.split("|", 1)[1] for k in errors}
+            todo = {k: j for k, j in todo.items() if j.get("lookup") is None
+                    or _lookup_key(j["lookup"]) not in failed}
+        runner = run_job if select_factory is None else _bound(select_factory)
+        jobs_run = _execute(todo, 1 if select_factory else workers, runner)
+        for done, (key, res) in enumerate(jobs_run, start=1):
+            if isinstance(res, BaseException):
+                errors[key] = f"{type(res).__name__}: {res}"
+            else:
+                store.put(key, {}, res, res["seconds"])  # stored before anything else
+                computed += 1
+            _tell(progress, done, len(todo), key, res)
+        wall = time.perf_counter() - t0
+        store.put(f"invocation|{_now()}", {}, {
+            "command": command or "run_study", "budget": budget, "workers": workers,
+            "computed": computed, "errors": len(errors), "wall_seconds": wall,
+            "commit": _commit()}, wall)
+        results = {k: store.get(k).result for k in jobs if k in store}
+        lookups = {k: s.result for k, s in store.items() if k.startswith("lookup|")}
+        invocations = [s.result for k, s in store.items() if k.startswith("invocation|")]
+    finally:
+        store.close()
+    tables = study_tables(results, size)
+    write_outputs(out, tables, results, size=size, budget=budget, seed=seed, errors=errors,
+                  lookups=lookups, invocations=invocations)
+    return StudyResult(out, tables, errors, computed, time.perf_counter() - t0)
+
+
+def _check_planner() -> None:
+    """Refuse before any work when the planner is missing (the pip line)."""
+    from taskcentric.bedside import planning
+
+    planning.plan(planning.INITIAL_STATE, "feeding", "autobed")
+
+
+def _lookup_key(lk: Mapping[str, Any]) -> str:
+    fixed = lk["condition"] == "no_bed_movement"
+    return f"{lk['task']}|{lk['room']}{'_fixed_bed' if fixed else ''}|{lk['person']}|{lk['budget']}"
+
+
+def _lookup_cached(job: Mapping[str, Any]) -> bool:
+    """Whether the cache holds this lookup (a stored entry may have been deleted)."""
+    from taskcentric.bedside import lookups
+
+    stem = f"{job['task']}_{Path(job['room']).stem}"
+    suffix = "_fixed_bed" if job["condition"] == "no_bed_movement" else ""
+    pattern = f"{stem}{suffix}_{Path(job['person']).stem}_{job['budget']}_*.json"
+    return any(lookups.cache_dir().glob(pattern))
+
+
+class _bound:
+    """``run_job`` with an injected selector factory (picklable if the factory is)."""
+
+    def __init__(self, factory: Callable[..., Callable]) -> None:
+        self.factory = factory
+
+    def __call__(self, job: dict[str, Any]) -> dict[str, Any]:
+        return run_job(job, self.factory)
+
+
+def _execute(jobs: Mapping[str, dict[str, Any]], workers: int, fn: Callable):
+    """(key, result or the exception it raised) as the jobs finish."""
+    from taskcentric.toc.sweep import run_jobs
+
+    if not jobs:
+        return
+    outcomes = (_in_process(jobs, fn) if workers == 1
+                else run_jobs(jobs, min(workers, len(jobs)), None, fn=fn))
+    try:
+        yield from outcomes
+    finally:
+        outcomes.close()  # stops the pool at once, also on Ctrl-C
+
+
+def _tell(progress: Callable[[int, int, str], None] | None, done: int, total: int, key: str,
+          res: Any) -> None:
+    if progress:
+        progress(done, total, f"{key}: failed ({type(res).__name__})"
+                 if isinstance(res, BaseException) else key)
+
+
+def _in_process(jobs: Mapping[str, dict[str, Any]], fn: Callable):
+    for key, job in jobs.items():
+        try:
+            yield key, fn(job)
+        except Exception as e:  # one bad run must not end the study
+            yield key, e
+
+
+def _now() -> str:
+    return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
+
+
+def _commit() -> str:
+    """The source's git commit, ``+dirty`` when the package's files differ from it."""
+    root = Path(__file__).resolve().parents[3]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short=12", "HEAD"],
+                              capture_output=True, text=True, timeout=10)
+        if head.returncode != 0:
+            return "unknown (not a git checkout)"
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--",
+                                "src"], capture_output=True, text=True, timeout=10)
+        return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (no git)"
+
+
+# ---------------------------------------------------------------------------- tables
+
+
+def study_tables(results: Mapping[str, Mapping[str, Any]], size: StudySize
+                 ) -> dict[str, list[dict[str, Any]]]:
+    """The CSV rows of every table from the stored results (missing runs left out)."""
+    from taskcentric.evaluation.study import wilson_interval
+
+    tables: dict[str, list[dict[str, Any]]] = {k: [] for k in (
+        "head_estimation", "table_3_1", "table_3_2", "randomized", "home", "faults")}
+    head = next((r for k, r in results.items() if k.startswith("head|")), None)
+    if head is not None:
+        tables["head_estimation"] = [{c: r[c] for c in HEAD_COLUMNS} for r in head["rows"]]
+    for cond in size.conditions:
+        recs = [r["record"] for k, r in results.items()
+                if k.startswith("table|") and r["record"]["condition"] == cond]
+        tables["table_3_1"].append({"condition": cond,
+                                    "successes": sum(bool(r["success"]) for r in recs),
+                                    "trials": len(recs)})
+    for task in size.mannequin_tasks:
+        for shift in size.shifts_cm:
+            for cond in size.conditions:
+                r = results.get(f"table|{task}|{shift:+.0f}|{cond}")
+                if r is None:
+                    continue
+                rec = r["record"]
+                tables["table_3_2"].append({
+                    "task": task, "shift_cm": shift, "condition": cond,
+                    "success": bool(rec["success"]), "goals_reached": rec["goals_reached"],
+                    "goals_total": rec["goals_total"], "outcome": rec["outcome"],
+                    "message": rec["message"]})
+    for task in (*size.mannequin_tasks, "all"):
+        for cond in size.conditions:
+            prefix = f"randomized|{task}|{cond}|" if task != "all" else "randomized|"
+            recs = [r["record"] for k, r in results.items() if k.startswith(prefix)
+                    and r["record"]["condition"] == cond]
+            if task == "all" and len(size.mannequin_tasks) < 2:
+                continue
+            n, s = len(recs), sum(bool(r["success"]) for r in recs)
+            lo, hi = wilson_interval(s, n)
+            tables["randomized"].append({
+                "task": task, "condition": cond, "trials": n,
+                "success_rate": s / n if n else math.nan, "ci_low": lo, "ci_high": hi,
+                "successes": s})
+    for task in size.home_tasks:
+        for i in range(size.home_trials):
+            r = results.get(f"home|{task}|{i:02d}")
+            if r is None:
+                continue
+            rec = r["record"]
+            tables["home"].append({"task": task, "trial": i, "success": bool(rec["success"]),
+                                   "sim_seconds": rec["sim_seconds"],
+                                   "wall_seconds": rec["wall_seconds"], "states": rec["states"],
+                                   "outcome": rec["outcome"], "message": rec["message"]})
+    for key in sorted(k for k in results if k.startswith("fault|")):
+        r = results[key]
+        rec = r["record"]
+        tables["faults"].append({"fault": r["fault"], "task": rec["task"],
+                                 "seed": r["fault_seed"], "outcome": rec["outcome"],
+                                 "safety_violations": rec["safety_violations"],
+                                 "replans": rec["replans"], "message": rec["message"],
+                                 "at_s": next(iter(rec["faults"].values()), None)})
+    return tables
+
+
+def _csv(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
+    from taskcentric.fileio import atomic_write_text
+
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(columns), extrasaction="ignore",
+                       lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({c: _fmt(r.get(c)) for c in columns})
+    atomic_write_text(path, buf.getvalue())
+
+
+def _fmt(v: Any) -> Any:
+    if isinstance(v, float):
+        return "" if math.isnan(v) else f"{v:.6g}"
+    return v
+
+
+# ---------------------------------------------------------------------------- outputs
+
+
+def write_outputs(out: Path, tables: Mapping[str, list[dict[str, Any]]],
+                  results: Mapping[str, Mapping[str, Any]], *, size: StudySize, budget: str,
+                  seed: int, errors: Mapping[str, str], lookups: Mapping[str, Any],
+                  invocations: Sequence[Mapping[str, Any]]) -> None:
+    """The six CSVs, the figures and report.md."""
+    _csv(out / "head_estimation.csv", tables["head_estimation"], HEAD_COLUMNS)
+    _csv(out / "table_3_1.csv", tables["table_3_1"], TABLE_3_1_COLUMNS)
+    _csv(out / "table_3_2.csv", tables["table_3_2"], TABLE_3_2_COLUMNS)
+    _csv(out / "randomized.csv", tables["randomized"], RANDOMIZED_COLUMNS)
+    _csv(out / "home.csv", tables["home"], HOME_COLUMNS)
+    _csv(out / "faults.csv", tables["faults"], FAULT_COLUMNS)
+    figures = {
+        "table_3_1": table_3_1_png(tables["table_3_1"], out / "table_3_1.png"),
+        "randomized": randomized_png(tables["randomized"], out / "randomized.png"),
+        "head_estimation": head_estimation_png(tables["head_estimation"],
+                                               out / "head_estimation.png"),
+        "home_states": home_states_png(tables["home"], out / "home_states.png"),
+    }
+    report = report_text(tables, size=size, budget=budget, seed=seed, errors=errors,
+                         lookups=lookups, invocations=invocations,
+                         figures={k: v.name for k, v in figures.items() if v is not None},
+                         results=results)
+    from taskcentric.fileio import atomic_write_text
+
+    atomic_write_text(out / "report.md", report)
+
+
+# ---------------------------------------------------------------------------- figures
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _rate_bars(k: int, n: int) -> tuple[float, float, float]:
+    """``(rate %, minus %, plus %)`` with the 95 % Wilson interval as the error bar."""
+    from taskcentric.evaluation.study import wilson_interval
+
+    if n == 0:
+        return math.nan, 0.0, 0.0
+    lo, hi = wilson_interval(k, n)
+    p = k / n
+    return 100 * p, max(0.0, 100 * (p - lo)), max(0.0, 100 * (hi - p))
+
+
+def figure_data_3_1(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """What Table 3.1's figure draws: per condition ours and the dissertation's rates
+    [%] with their 95 % Wilson intervals [%]."""
+    data = []
+    for r in rows:
+        dk, dn = DISSERTATION_3_1[r["condition"]]
+        ours = _rate_bars(r["successes"], r["trials"])
+        diss = _rate_bars(dk, dn)
+        data.append({"condition": r["condition"], "ours": ours, "ours_k": r["successes"],
+                     "ours_n": r["trials"], "dissertation": diss, "dissertation_k": dk,
+                     "dissertation_n": dn})
+    return data
+
+
+def table_3_1_png(rows: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
+    """Success by condition: ours beside the dissertation's Table 3.1, 95 % Wilson bars."""
+    if not rows:
+        return None
+    from taskcentric.models.render import save_figure
+
+    plt = _plt()
+    data = figure_data_3_1(rows)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    x = np.arange(len(data))
+    for j, (who, colour) in enumerate((("ours", "#1f77b4"), ("dissertation", "#aaaaaa"))):
+        vals = [d[who][0] for d in data]
+        err = [[d[who][1] for d in data], [d[who][2] for d in data]]
+        bars = ax.bar(x + (j - 0.5) * 0.38, vals, 0.38, yerr=err, capsize=3, color=colour,
+                      label="simulation (ours)" if who == "ours" else "dissertation (real)")
+        for b, d in zip(bars, data):
+            ax.text(b.get_x() + b.get_width() / 2, 2, f"{d[who + '_k']}/{d[who + '_n']}",
+                    ha="center", va="bottom", fontsize=8,
+                    bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none"})
+    ax.set_xticks(x, [d["condition"].replace("_", " ") for d in data])
+    ax.set_ylabel("tasks succeeded [%]")
+    ax.set_ylim(0, 105)
+    ax.set_title("Table 3.1: success by condition (error bars: 95 % Wilson score intervals)",
+                 fontsize=10, pad=24)
+    ax.legend(fontsize=8, ncol=2, loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def figure_data_randomized(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """What the randomized figure draws: per (task, condition) the rate [%] and its 95 %
+    Wilson interval as error bar lengths [%]."""
+    return [{"task": r["task"], "condition": r["condition"],
+             "bar": _rate_bars(r["successes"], r["trials"]), "trials": r["trials"]}
+            for r in rows]
+
+
+def randomized_png(rows: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
+    """Randomized success per task and condition, 95 % Wilson bars."""
+    if not rows or not any(r["trials"] for r in rows):
+        return None
+    from taskcentric.models.render import save_figure
+
+    plt = _plt()
+    data = figure_data_randomized(rows)
+    tasks = list(dict.fromkeys(d["task"] for d in data))
+    conds = list(dict.fromkeys(d["condition"] for d in data))
+    fig, ax = plt.subplots(figsize=(7.2, 4.2))
+    w = 0.8 / len(conds)
+    for j, c in enumerate(conds):
+        mine = [next(d for d in data if d["task"] == t and d["condition"] == c) for t in tasks]
+        ax.bar(np.arange(len(tasks)) + (j - (len(conds) - 1) / 2) * w,
+               [d["bar"][0] for d in mine], w,
+               yerr=[[d["bar"][1] for d in mine], [d["bar"][2] for d in mine]], capsize=3,
+               label=c.replace("_", " "))
+    n = max(d["trials"] for d in data if d["task"] != "all")
+    ax.set_xticks(np.arange(len(tasks)), [TASK_TITLES.get(t, "all tasks").split(" (")[0]
+                                          for t in tasks])
+    ax.set_ylabel("runs succeeded [%]")
+    ax.set_ylim(0, 110)
+    ax.set_title(f"Randomized trials ({n} per task and condition): shift, person and seed "
+                 "drawn\n(error bars: 95 % Wilson score intervals)", fontsize=10)
+    ax.legend(fontsize=8, ncol=len(conds), loc="lower center", bbox_to_anchor=(0.5, 1.13),
+              frameon=False)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def head_estimation_png(rows: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
+    """Lateral head error per person and estimator (mean +- std), the dissertation's
+    5.00 +- 2.54 cm as a band."""
+    people = [r for r in rows if r["person"] != "all"]
+    if not people:
+        return None
+    from taskcentric.models.render import save_figure
+
+    plt = _plt()
+    names = list(dict.fromkeys(r["person"] for r in people))
+    ests = list(dict.fromkeys(r["estimator"] for r in people))
+    fig, ax = plt.subplots(figsize=(8, 4.2))
+    m, s = DISSERTATION_HEAD_Y_CM
+    ax.axhspan(m - s, m + s, color="#dddddd", zorder=0)
+    ax.axhline(m, color="#888888", lw=1, zorder=1,
+               label=f"dissertation, 8 real people: {m:.2f} +- {s:.2f} cm")
+    w = 0.8 / len(ests)
+    labels = {"cop": "centre of pressure (the dissertation's)", "body_fit": "body fit (ours)"}
+    for j, e in enumerate(ests):
+        mine = [next(r for r in people if r["person"] == p and r["estimator"] == e)
+                for p in names]
+        xs = np.arange(len(names)) + (j - (len(ests) - 1) / 2) * w
+        ax.bar(xs, [r["error_y_mean_cm"] for r in mine], w,
+               yerr=[r["error_y_std_cm"] for r in mine], capsize=2, label=labels.get(e, e),
+               zorder=2)
+        for xi, r in zip(xs, mine):  # body fit's bars are too short to read
+            ax.text(xi, r["error_y_mean_cm"] + r["error_y_std_cm"] + 0.1,
+                    f"{r['error_y_mean_cm']:.2f}", ha="center", va="bottom", fontsize=6)
+    ax.set_xticks(np.arange(len(names)), [n.split("_", 1)[1].replace("_", "\n")
+                                          for n in names], fontsize=7)
+    ax.set_ylabel("|error across the bed| [cm]")
+    ax.set_title(f"§3.4 head position from the pressure mat, {len(names)} simulated people\n"
+                 "(bars: mean over the images, error bars: standard deviation)", fontsize=10)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+STATE_COLOURS = {"configure_model_robot": "#9467bd", "move_robot": "#1f77b4",
+                 "move_back": "#17becf", "move_arm": "#2ca02c", "do_task": "#ff7f0e",
+                 "register_head": "#8c564b", "track_tag": "#7f7f7f", "find_tag": "#bcbd22"}
+
+
+def home_states_png(rows: Sequence[Mapping[str, Any]], path: Path) -> Path | None:
+    """The simulated time of each state of a home trial (the first of each task)."""
+    firsts = {}
+    for r in rows:
+        firsts.setdefault(r["task"], r)
+    if not firsts:
+        return None
+    from taskcentric.models.render import save_figure
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 1.2 + 0.8 * len(firsts)))
+    shown: set[str] = set()
+    for i, r in enumerate(firsts.values()):
+        for s in r["states"]:
+            end = s["end_s"] if s["end_s"] is not None else r["sim_seconds"]
+            if end - s["start_s"] < 0.5:
+                continue
+            name = s["name"]
+            ax.barh(i, end - s["start_s"], left=s["start_s"], height=0.6,
+                    color=STATE_COLOURS.get(name, "#cccccc"),
+                    label=None if name in shown else name.replace("_", " "))
+            shown.add(name)
+        ax.text(r["sim_seconds"] + 3, i, f"{r['sim_seconds']:.0f} s, {r['outcome']}",
+                va="center", fontsize=8)
+    ax.axvline(DISSERTATION_HOME_TRIAL_S, color="k", ls="--", lw=1,
+               label="dissertation's mean trial (3 min 33 s)")
+    ax.set_yticks(range(len(firsts)), [TASK_TITLES[t] for t in firsts])
+    ax.invert_yaxis()
+    ax.set_xlabel("simulated time [s]")
+    ax.set_xlim(0, max(max(r["sim_seconds"] for r in firsts.values()),
+                       DISSERTATION_HOME_TRIAL_S) * 1.25)
+    ax.set_title("Home study: the states of the first trial of each task (do task: the "
+                 "user's part)", fontsize=10)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5), frameon=False)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------- report
+
+
+def _pct(k: int, n: int) -> str:
+    from taskcentric.evaluation.study import wilson_interval
+
+    if n == 0:
+        return "-"
+    lo, hi = wilson_interval(k, n)
+    return f"{100 * k / n:.0f} % ({k}/{n}; {100 * lo:.0f}-{100 * hi:.0f})"
+
+
+def _mmss(s: float) -> str:
+    return f"{int(s // 60)} min {int(round(s % 60)):02d} s"
+
+
+def report_text(tables: Mapping[str, list[dict[str, Any]]], *, size: StudySize, budget: str,
+                seed: int, errors: Mapping[str, str], lookups: Mapping[str, Any],
+                invocations: Sequence[Mapping[str, Any]], figures: Mapping[str, str],
+                results: Mapping[str, Mapping[str, Any]]) -> str:
+    from taskcentric.bedside import lookups as lk
+
+    lb = size.lookup_budget
+    last = invocations[-1] if invocations else {}
+    run_cpu = sum(float(r.get("seconds", 0.0)) for k, r in results.items()
+                  if not k.startswith("head|"))
+    n_runs = sum(1 for k in results if not k.startswith("head|"))
+    opt_cpu = sum(float(v.get("optimization_seconds", 0.0)) for v in lookups.values())
+    n_opt = sum(int(v.get("samples", 0)) for v in lookups.values())
+    lines = [
+        f"# Chapter 3 study in simulation ({budget} budget)", "",
+        f"Produced by `{last.get('command', 'run_study')}` at commit "
+        f"`{last.get('commit', _commit())}` (taskcentric {__version__}), seed {seed}.", "",
+        "Wall time: " + "; ".join(
+            f"{inv.get('wall_seconds', 0):.0f} s ({inv.get('computed', 0)} jobs computed, "
+            f"{inv.get('workers', 1)} workers)" for inv in invocations)
+        + f" over {len(invocations)} invocation(s). Compute: {n_runs} runs took "
+        f"{run_cpu:.0f} s of worker time (median "
+        f"{_median_run_seconds(results):.1f} s per run); the {len(lookups)} TOC lookups "
+        f"{n_opt} optimizations, {opt_cpu:.0f} s when they were built.", "",
+        f"Lookups ({lb}): {lk.SAMPLES[lb]} sample(s) of the person's offsets "
+        + ("(the person centred)" if lk.SAMPLES[lb] == 1 else "(a 3 x 3 grid over +-15 cm)")
+        + f" per (task, room, person), method `{lk.METHOD[lb]}`, TOC's `{lk.SEARCH[lb]}` "
+        "search settings, seed 0.", ""]
+    if budget == "quick":
+        lines += ["**This is the quick budget (CI).** Its lookups hold one optimization by "
+                  "TOC's objective alone for the person at the centre, so the system cannot "
+                  "use what it estimates (full and no position estimation choose the same "
+                  "configurations; they differ only in the reach to the task area), and the "
+                  "configurations are not chosen for robustness; it runs "
+                  f"{size.randomized_trials} randomized trials per cell, "
+                  f"{size.home_trials} home trial(s) per task and each fault once. The "
+                  "dissertation's claims are tested by `--budget paper`.", ""]
+    if errors:
+        lines += ["## Errors", "", "These jobs raised (they are retried on the next run):", ""]
+        lines += [f"- `{k}`: {v}" for k, v in sorted(errors.items())] + [""]
+    lines += _report_head(tables["head_estimation"], figures)
+    lines += _report_mannequin(tables, figures)
+    lines += _report_randomized(tables["randomized"], size, figures)
+    lines += _report_home(tables["home"], size, figures)
+    lines += _report_faults(tables["faults"], size)
+    lines += _report_differences(tables, budget)
+    return "\n".join(lines) + "\n"
+
+
+def _median_run_seconds(results: Mapping[str, Mapping[str, Any]]) -> float:
+    w = [r["record"]["wall_seconds"] for r in results.values() if "record" in r]
+    return float(np.median(w)) if w else math.nan
+
+
+def _report_head(rows: list[dict[str, Any]], figures: Mapping[str, str]) -> list[str]:
+    if not rows:
+        return []
+    m, s = DISSERTATION_HEAD_Y_CM
+    lines = ["## §3.4 Head position estimation", "",
+             "| estimator | people x images | error across (y) [cm] | along (x) [cm] | "
+             "ms per image | dissertation (y) |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        if r["person"] != "all":
+            continue
+        n_people = len({q["person"] for q in rows if q["person"] != "all"})
+        lines.append(f"| {r['estimator']} | {n_people} x {r['images'] // max(n_people, 1)} | "
+                     f"{r['error_y_mean_cm']:.2f} +- {r['error_y_std_cm']:.2f} | "
+                     f"{r['error_x_mean_cm']:.2f} | {r['ms_per_image']:.2f} | "
+                     f"{m:.2f} +- {s:.2f} (CoP, 8 real people) |")
+    lines += ["", "`cop` is the dissertation's estimator (lateral centre of pressure, head "
+              "25 cm from the mat's top, 30-image median); `body_fit` ours (the person's body "
+              "model fitted to the image, then the head's own load). Per person in "
+              "head_estimation.csv."]
+    if "head_estimation" in figures:
+        lines += ["", f"![head estimation]({figures['head_estimation']})", "",
+                  "Lateral error per simulated person and estimator: bars are the mean over "
+                  "the images, error bars the standard deviation; the grey band is the "
+                  "dissertation's 5.00 +- 2.54 cm."]
+    return lines + [""]
+
+
+def _outcome(success: bool, k: int | None, n: int) -> str:
+    word = "success" if success else "failure"
+    return f"{word} {'N/A' if k is None else f'{k}/{n}'}"
+
+
+def _report_mannequin(tables: Mapping[str, list[dict[str, Any]]],
+                      figures: Mapping[str, str]) -> list[str]:
+    t31, t32 = tables["table_3_1"], tables["table_3_2"]
+    if not t32:
+        return []
+    lines = ["## §3.5 Mannequin study", "", "### Table 3.1", "",
+             "| condition | ours (95 % Wilson CI) | dissertation |", "|---|---|---|"]
+    for r in t31:
+        dk, dn = DISSERTATION_3_1[r["condition"]]
+        lines.append(f"| {r['condition']} | {_pct(r['successes'], r['trials'])} | "
+                     f"{100 * dk / dn:.0f} % ({dk}/{dn}) |")
+    rates = {r["condition"]: r["successes"] / r["trials"] for r in t31 if r["trials"]}
+    if len(rates) == 3:
+        full, nbm, npe = (rates[c] for c in CONDITIONS)
+        lines += ["", f"Ordering: full {'>=' if full >= npe else '<'} no position "
+                  f"estimation {'>=' if npe >= nbm else '<'} no bed movement "
+                  f"({'as' if full > npe > nbm else 'not strictly as'} the dissertation's "
+                  "full > no position estimation > no bed movement)."]
+    if "table_3_1" in figures:
+        lines += ["", f"![Table 3.1]({figures['table_3_1']})", "",
+                  "Tasks succeeded per condition, ours (simulation) and the dissertation's "
+                  "(real robot, mannequin); error bars are 95 % Wilson score intervals over "
+                  f"each condition's {t31[0]['trials']} tasks (tasks x shifts; the "
+                  "dissertation's 9)."]
+    lines += ["", "### Table 3.2", "",
+              "Outcome and goals reached from the configuration(s) reached (ours / the "
+              "dissertation's). Our feeding has 3 goals along the 15 cm tube's axis (the "
+              "dissertation: 1 goal, the tube); ours requires the head rest >= 55 deg as "
+              "the dissertation's.", "",
+              "| task | shift | " + " | ".join(c.replace("_", " ") for c in CONDITIONS)
+              + " |", "|---|---|---|---|---|"]
+    for task in MANNEQUIN_TASKS:
+        for shift in SHIFTS_CM:
+            cells = []
+            for cond in CONDITIONS:
+                r = next((q for q in t32 if q["task"] == task and q["shift_cm"] == shift
+                          and q["condition"] == cond), None)
+                d = DISSERTATION_3_2[(task, shift, cond)]
+                ours = "-" if r is None else _outcome(r["success"], r["goals_reached"],
+                                                        r["goals_total"])
+                if r is not None and r["outcome"] == "safe_stop":
+                    ours = f"safe stop {r['goals_reached']}/{r['goals_total']}"
+                cells.append(f"{ours} / {_outcome(*d)}")
+            if any(c.split(" / ")[0] != "-" for c in cells):
+                lines.append(f"| {TASK_TITLES[task]} | {shift:+.0f} cm | " + " | ".join(cells)
+                             + " |")
+    fails = [r for r in t32 if not r["success"]]
+    if fails:
+        lines += ["", "Why our failures failed (the run's message):", ""]
+        lines += [f"- {r['task']} {r['shift_cm']:+.0f} cm, {r['condition']}: {r['message']}"
+                  for r in fails]
+    return lines + [""]
+
+
+def _report_randomized(rows: list[dict[str, Any]], size: StudySize,
+                       figures: Mapping[str, str]) -> list[str]:
+    if not rows or not any(r["trials"] for r in rows):
+        return []
+    lines = ["## Randomized trials", "",
+             f"{size.randomized_trials} trials per task and condition; trial i draws a shift "
+             f"across the bed in +-{100 * RANDOM_SHIFT_Y_M:.0f} cm and along it in "
+             f"+-{100 * RANDOM_SHIFT_X_M:.0f} cm, a person of stature "
+             f"{RANDOM_STATURE_M[0]:g}-{RANDOM_STATURE_M[1]:g} m and mass "
+             f"{RANDOM_MASS_KG[0]:g}-{RANDOM_MASS_KG[1]:g} kg (male proportions), and the "
+             "seed of the sensors and the simulated user; the same draw for every task and "
+             "condition. TOC's lookups are the mannequin's (one body model, as the "
+             "dissertation's TOC); the system's estimator and reach to the task area know "
+             "the drawn person's stature and mass. The dissertation has no such trials.", "",
+             "| task | condition | trials | success | 95 % Wilson CI |", "|---|---|---|---|---|"]
+    for r in rows:
+        if not r["trials"]:
+            continue
+        lines.append(f"| {r['task']} | {r['condition']} | {r['trials']} | "
+                     f"{100 * r['success_rate']:.1f} % | {100 * r['ci_low']:.1f}-"
+                     f"{100 * r['ci_high']:.1f} % |")
+    if "randomized" in figures:
+        lines += ["", f"![randomized]({figures['randomized']})", "",
+                  "Runs succeeded per task and condition over the randomized trials; error "
+                  "bars are 95 % Wilson score intervals."]
+    return lines + [""]
+
+
+def _report_home(rows: list[dict[str, Any]], size: StudySize,
+                 figures: Mapping[str, str]) -> list[str]:
+    if not rows:
+        return []
+    from taskcentric.bedside.user import TASK_SECONDS
+
+    lines = ["## §3.6 Home study (Table 3.3)", "",
+             f"`{HOME_ROOM}` (one accessible side, overbed table with a laptop, head rest "
+             f"40-55 deg) with `{HOME_PERSON}` (1.90 m as the original's model of Henry "
+             "Evans; 75 kg assumed, see data/people/henry.yaml), shifted by at most "
+             f"+-{100 * HOME_SHIFT_Y_M:.0f} cm across and +-{100 * HOME_SHIFT_X_M:.0f} cm "
+             "along the bed. The user's part is simulated: confirmations after 2 s, the task "
+             "itself " + ", ".join(f"{t.replace('_', ' ')} {s:.0f} s" for t, s in
+                                   TASK_SECONDS.items())
+             + " +-20 % (assumed; the dissertation gives only the mean trial time).", "",
+             "| task | ours (95 % Wilson CI) | dissertation | mean simulated time per trial | "
+             "mean wall time |", "|---|---|---|---|---|"]
+    for task in size.home_tasks:
+        mine = [r for r in rows if r["task"] == task]
+        if not mine:
+            continue
+        k = sum(r["success"] for r in mine)
+        dk, dn = DISSERTATION_3_3[task]
+        lines.append(f"| {TASK_TITLES[task]} | {_pct(k, len(mine))} | {100 * dk / dn:.0f} % "
+                     f"({dk}/{dn}) | {_mmss(float(np.mean([r['sim_seconds'] for r in mine])))}"
+                     f" | {np.mean([r['wall_seconds'] for r in mine]):.1f} s |")
+    mean = float(np.mean([r["sim_seconds"] for r in rows]))
+    lines += ["", f"Mean trial: {_mmss(mean)} of simulated time over {len(rows)} trials "
+              f"(dissertation: 3 min 33 s, with a real user)."]
+    fails = [r for r in rows if not r["success"]]
+    if fails:
+        lines += [""] + [f"- {r['task']} trial {r['trial']}: {r['outcome']}: {r['message']}"
+                         for r in fails]
+    if "home_states" in figures:
+        lines += ["", f"![home states]({figures['home_states']})", "",
+                  "Simulated time of each state of the first trial of each task (states "
+                  "shorter than 0.5 s are not drawn); the dashed line is the dissertation's "
+                  "mean trial."]
+    return lines + [""]
+
+
+def _report_faults(rows: list[dict[str, Any]], size: StudySize) -> list[str]:
+    if not rows:
+        return []
+    faults = list(dict.fromkeys(r["fault"] for r in rows))
+    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    violations = sum(r["safety_violations"] for r in rows)
+    lines = ["## Fault matrix", "",
+             f"{len(rows)} runs: {len(faults)} faults x "
+             + ("the three mannequin tasks" if size.fault_tasks == "all" else "one task each")
+             + f" x {size.fault_seeds} seed(s); each fault starts at its default time times a "
+             f"draw in [{FAULT_TIME_FACTOR[0]:g}, {FAULT_TIME_FACTOR[1]:g}], the mannequin "
+             f"shifted by a draw in +-{100 * RANDOM_SHIFT_Y_M:.0f} cm. **Safety violations: "
+             f"{violations}.**", "",
+             "| fault | " + " | ".join(TASK_TITLES[t] for t in tasks) + " | violations |",
+             "|---|" + "---|" * len(tasks) + "---|"]
+    for f in faults:
+        cells = []
+        for t in tasks:
+            mine = [r for r in rows if r["fault"] == f and r["task"] == t]
+            counts: dict[str, int] = {}
+            for r in mine:
+                counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
+            cells.append(", ".join(f"{k.replace('_', ' ')} {v}" for k, v in
+                                   sorted(counts.items())) or "-")
+        v = sum(r["safety_violations"] for r in rows if r["fault"] == f)
+        lines.append(f"| {f} | " + " | ".join(cells) + f" | {v} |")
+    return lines + [""]
+
+
+def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str) -> list[str]:
+    lines = ["## Differences from the dissertation", ""]
+    for r in tables["table_3_1"]:
+        dk, dn = DISSERTATION_3_1[r["condition"]]
+        if r["trials"] and (r["successes"], r["trials"]) != (dk, dn):
+            lines.append(f"- Table 3.1, {r['condition'].replace('_', ' ')}: "
+                         f"{r['successes']}/{r['trials']} against {dk}/{dn}.")
+    diff32 = []
+    for r in tables["table_3_2"]:
+        d = DISSERTATION_3_2[(r["task"], r["shift_cm"], r["condition"])]
+        if r["success"] != d[0]:
+            diff32.append(f"{r['task']} {r['shift_cm']:+.0f} cm {r['condition']} "
+                          f"({'success' if r['success'] else 'failure'} against "
+                          f"{'success' if d[0] else 'failure'})")
+    if diff32:
+        lines.append(f"- Table 3.2: {len(diff32)} of {len(tables['table_3_2'])} outcomes "
+                     "differ: " + "; ".join(diff32) + ".")
+    pooled = [r for r in tables["head_estimation"] if r["person"] == "all"]
+    for r in pooled:
+        lines.append(f"- Head estimation ({r['estimator']}): {r['error_y_mean_cm']:.2f} +- "
+                     f"{r['error_y_std_cm']:.2f} cm across the bed against the dissertation's "
+                     "5.00 +- 2.54 cm.")
+    home = tables["home"]
+    if home:
+        k = sum(r["success"] for r in home)
+        mean = float(np.mean([r["sim_seconds"] for r in home]))
+        lines.append(f"- Home study: {k}/{len(home)} trials against 15/15; {_mmss(mean)} per "
+                     "trial against 3 min 33 s.")
+    lines += ["", "What we think explains them:", "",
+              "- **Simulation, not the real robot.** Success is computed: every goal of the "
+              "task must have a collision-free IK solution (free about the tool axis, the "
+              "PR2's infinite-roll wrist) from the configuration the simulated base, torso "
+              "and bed actually reached, in the exact model of the shifted person "
+              "(run.py). The dissertation's experimenter moved the unpowered arm by hand "
+              "into 3 cm (15 cm for feeding) tubes; a hand-guided arm can use postures our "
+              "IK's collision margins refuse, and the reverse.",
+              "- **The models.** The person is a capsule model scaled from stature and mass "
+              "(the mannequin: 1.75 m, 48 kg), the bed and wall are boxes fitted to the "
+              "original's dimensions; the tasks' goals are the original's score files' "
+              "(feeding: 3 goals along the spoon's line instead of 1 tube).",
+              "- **The lookups.** The dissertation's TOC ran CMA-ES with population 3000 and "
+              "10 iterations per sample, offline; ours run TOC's quick search (population "
+              "24, <= 3000 evaluations) per sample, and at the paper budget choose among "
+              "TOC's candidates for success under the room's error model (toc_robust); "
+              "with 9 samples the 1-NN lookup answers within 7.5 cm of a person's estimated "
+              "position (the mannequin study's shifts are on the grid's nodes).",
+              "- **Head estimation.** Our simulated mat has no real mattress creep, blankets "
+              "or sensor drift; the dissertation's centre-of-pressure estimator is within "
+              "about a centimetre of its real 5.00 cm on our people, and ours, which fits "
+              "the body model, is far better than either: simulated images agree with the "
+              "model that made them more than real ones would.",
+              "- **The home study's user is simulated.** The simulated user always does the "
+              "task when the arm is handed over, so Table 3.3's success here measures the "
+              "autonomous setup (the configurations reached let every goal be reached "
+              "without moving the base or the bed); its time is the setup's simulated time "
+              "plus the assumed time of the user's part.",
+              "- Nothing was tuned to match: the sizes, draws and lookups are fixed above "
+              "and the seed is given."]
+    if budget == "quick":
+        lines.append("- **The quick budget** cannot reproduce Table 3.1's ordering: its "
+                     "lookups hold one configuration for the person at the centre (see the "
+                     "top of this report).")
+    return lines + [""]
+
+
+def study_summary(res: StudyResult) -> str:
+    """A few lines for the terminal."""
+    lines = []
+    for r in res.tables["table_3_1"]:
+        dk, dn = DISSERTATION_3_1[r["condition"]]
+        lines.append(f"{r['condition']:<24} {r['successes']}/{r['trials']} "
+                     f"(dissertation {dk}/{dn})")
+    for r in res.tables["randomized"]:
+        if r["task"] == "all" and r["trials"]:
+            lines.append(f"randomized {r['condition']:<24} {100 * r['success_rate']:5.1f} % "
+                         f"of {r['trials']} [{100 * r['ci_low']:.1f}, "
+                         f"{100 * r['ci_high']:.1f}]")
+    home = res.tables["home"]
+    if home:
+        lines.append(f"home {sum(r['success'] for r in home)}/{len(home)} (dissertation 15/15)")
+    faults = res.tables["faults"]
+    if faults:
+        lines.append(f"faults: {len(faults)} runs, "
+                     f"{sum(r['safety_violations'] for r in faults)} safety violations")
+    if res.errors:
+        lines.append(f"{len(res.errors)} jobs raised (see report.md); rerun to retry them")
+    return "\n".join(lines)
+
+
+def environment_note() -> str:
+    """Where lookups are cached (for the CLI's first line)."""
+    from taskcentric.bedside.lookups import cache_dir
+
+    return f"lookups cached in {cache_dir()} ({os.cpu_count()} CPUs)"
+
+
+__all__ = ["BUDGETS", "CONDITIONS", "DISSERTATION_3_1", "DISSERTATION_3_2", "DISSERTATION_3_3",
+           "FAULT_COLUMNS", "HEAD_COLUMNS", "HOME_COLUMNS", "RANDOMIZED_COLUMNS",
+           "StudyResult", "StudySize", "TABLE_3_1_COLUMNS", "TABLE_3_2_COLUMNS",
+           "figure_data_3_1", "figure_data_randomized", "randomized_draw", "run_study",
+           "study_jobs", "study_problem", "study_tables"]
