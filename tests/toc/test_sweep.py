@@ -273,7 +273,11 @@ def test_dask_scheduler(tmp_path, three_samples, swept):
 
 def _synthetic(n: int, d: int = 2, seed: int = 0):
     X = np.random.default_rng(seed).uniform(-0.15, 0.15, (n, d))
-    y = [{"score": float(i), "reachability": 1.0, "configs": [{"i": i}]} for i in range(n)]
+    # configurations in the result format (a lookup file's schema types them); "i" names
+    # the sample in the robot's torso height so that the tests can tell them apart
+    y = [{"score": float(i), "reachability": 1.0,
+          "configs": [{"base": {"x": 1.0, "y": -0.9, "theta": 0.0}, "torso": 0.001 * i,
+                       "bed": None}]} for i in range(n)]
     return X, y
 
 
@@ -283,7 +287,7 @@ def test_lookup_fit_predict_is_exact_nearest():
     assert lk.feature_names_ == ["person/offset_x", "person/offset_y"] and lk.X_.shape == (50, 2)
     Q = np.random.default_rng(1).uniform(-0.2, 0.2, (200, 2))
     brute = np.argmin(np.linalg.norm(Q[:, None] - X[None], axis=2), axis=1)
-    assert [r["configs"][0]["i"] for r in lk.predict(Q)] == brute.tolist()
+    assert [round(r["configs"][0]["torso"] * 1000) for r in lk.predict(Q)] == brute.tolist()
     assert lk.predict(X[7:8])[0] is y[7] or lk.predict(X[7:8])[0] == y[7]
     # K > 1: the best score among the K nearest
     lk3 = ConfigLookup(n_neighbors=3).fit(X, y)
@@ -327,7 +331,7 @@ def _with_checksum(doc: dict) -> str:
 @pytest.mark.parametrize(
     ("text", "problem"),
     [
-        ("{not json", "not a JSON lookup file"),
+        ("{not json", "not valid JSON"),
         ('{"format": "sklearn-pickle"}', "format is 'sklearn-pickle'"),
         (
             '{"format": "taskcentric.config_lookup", "format_version": 0, "version": "0.0.1"}',
@@ -345,8 +349,11 @@ def _with_checksum(doc: dict) -> str:
         ),
         (
             _with_checksum({"format": "taskcentric.config_lookup", "format_version": 2,
-                            "n_neighbors": 1, "feature_names": ["a", "b"], "X": [[1.0]],
-                            "results": [{}]}),
+                            "version": "0.1.0", "meta": {},
+                            "n_neighbors": 1, "feature_names": ["bed/a", "bed/b"],
+                            "X": [[1.0]],
+                            "results": [{"configs": [{"base": {"x": 1, "y": 0, "theta": 0},
+                                                      "torso": 0.1}]}]}),
             "field 'X'",
         ),
     ],

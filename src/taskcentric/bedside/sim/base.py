@@ -741,7 +741,7 @@ class SimBase:
     def _tag_seen(self) -> bool:
         if self.tag_detector is None:
             return not self.world.fault_active("tag_lost")  # the servo runs on the true pose
-        det = self.tag_detector.detect()
+        det = None if self.world.fault_active("tag_lost") else self.tag_detector.detect()
         if det is not None and det.time >= self.world.time - 1e-9:
             return True
         # no detection: lost (it should be in view and is not) or out of view from here
