@@ -389,9 +389,58 @@ def run_job(job: dict[str, Any],
     lk = job["lookup"]
     factory = select_factory or _selector
     select = factory(lk["task"], lk["room"], lk["person"], lk["condition"], lk["budget"])
-    rec = run_setup(RunSpec(**job["spec"]), select).record
+    result = run_setup(RunSpec(**job["spec"]), select)
     keep = {k: v for k, v in job.items() if k not in ("spec", "lookup")}
-    return {**keep, "record": rec, "seconds": time.perf_counter() - t0}
+    if job["kind"] == "home":
+        keep["success_head_free"] = success_with_free_parameters(result)
+    return {**keep, "record": result.record, "seconds": time.perf_counter() - t0}
+
+
+def success_with_free_parameters(result) -> bool | None:
+    """Whether every goal is reachable from the configurations reached for *some* value
+    of the room's free parameters (the home room's neck rotation: the person turns the
+    head, as TOC scores it and as Henry did, §3.6.2), rather than with the head straight
+    as the run's own check. None when the room has no free parameter or nothing was
+    reached."""
+    import itertools
+
+    from taskcentric.bedside.run import evaluate_success
+    from taskcentric.tasks import load_task
+
+    rec, world = result.record, result.world
+    free = [p for p in world.scene.parameters.values() if p.role == "free" and p.values]
+    if not free or not rec["achieved"] or not world.truth.present:
+        return None
+    task = load_task(rec["task"])
+
+    def put(name: str, value: float) -> None:
+        # the person's values live in the world's truth, which the scene follows
+        field = name.removeprefix("person/")
+        if name.startswith("person/") and hasattr(world.truth, field):
+            setattr(world.truth, field, float(value))
+            world.set("base_x", world.get("base_x"))  # mark the scene for a sync
+        else:
+            world.set(name, value)
+
+    def get(name: str) -> float:
+        field = name.removeprefix("person/")
+        if name.startswith("person/") and hasattr(world.truth, field):
+            return float(getattr(world.truth, field))
+        return world.get(name)
+
+    saved = {p.name: get(p.name) for p in free}
+    reached = np.zeros(task.n_goals, dtype=bool)
+    posture = True
+    for combo in itertools.product(*(p.values for p in free)):
+        for p, v in zip(free, combo):
+            put(p.name, v)
+        r, ok = evaluate_success(world, task, rec["achieved"], result.system.arm_side)
+        reached |= r
+        posture &= ok
+    for name, v in saved.items():
+        put(name, v)
+    world.sync()
+    return bool(reached.all() and posture and rec["outcome"] != "safe_stop")
 
 
 # ---------------------------------------------------------------------------- running
@@ -489,6 +538,7 @@ def run_study(
     finally:
         store.close()
     tables = study_tables(results, size)
+    tables["lookups"] = lookup_reach(lookups) if select_factory is None else []
     write_outputs(out, tables, results, size=size, budget=budget, seed=seed, errors=errors,
                   lookups=lookups, invocations=invocations)
     return StudyResult(out, tables, errors, computed, time.perf_counter() - t0)
@@ -604,7 +654,7 @@ def study_tables(results: Mapping[str, Mapping[str, Any]], size: StudySize
                     "task": task, "shift_cm": shift, "condition": cond,
                     "success": bool(rec["success"]), "goals_reached": rec["goals_reached"],
                     "goals_total": rec["goals_total"], "outcome": rec["outcome"],
-                    "message": rec["message"]})
+                    "message": rec["message"], "posture": _posture_detail(rec)})
     for task in (*size.mannequin_tasks, "all"):
         for cond in size.conditions:
             prefix = f"randomized|{task}|{cond}|" if task != "all" else "randomized|"
@@ -625,6 +675,7 @@ def study_tables(results: Mapping[str, Mapping[str, Any]], size: StudySize
                 continue
             rec = r["record"]
             tables["home"].append({"task": task, "trial": i, "success": bool(rec["success"]),
+                                   "success_head_free": r.get("success_head_free"),
                                    "sim_seconds": rec["sim_seconds"],
                                    "wall_seconds": rec["wall_seconds"], "states": rec["states"],
                                    "outcome": rec["outcome"], "message": rec["message"]})
@@ -637,6 +688,69 @@ def study_tables(results: Mapping[str, Mapping[str, Any]], size: StudySize
                                  "replans": rec["replans"], "message": rec["message"],
                                  "at_s": next(iter(rec["faults"].values()), None)})
     return tables
+
+
+def _posture_detail(rec: Mapping[str, Any]) -> str:
+    """For feeding's posture check: the head rest TOC chose and where the bed stopped."""
+    if rec["task"] != "feeding":
+        return ""
+    parts = []
+    for a in rec["achieved"]:
+        configs = rec["configs"]
+        c = configs[a["config_index"]] if a["config_index"] < len(configs) else {}
+        reached = math.degrees(a["bed/head_rest"])
+        parts.append(f"TOC chose {c['bed']['head_rest_deg']:.1f} deg, the bed stopped at "
+                     f"{reached:.1f} deg" if c.get("bed") else
+                     f"the bed stayed at {reached:.1f} deg")
+    return "; ".join(parts)
+
+
+def lookup_reach(lookup_rows: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """TOC's own reach in each lookup the study used (from the cache; none when a lookup
+    is not there): reachability over its samples, and, where it never reaches every
+    goal, the goals its configurations for the centred person miss (exact model)."""
+    from taskcentric.bedside.lookups import build_lookup, toc_room
+
+    rows = []
+    for key, job in sorted(lookup_rows.items()):
+        if not _lookup_cached(job):
+            continue
+        lk = build_lookup(job["task"], toc_room(job["room"], job["condition"]), job["person"],
+                          budget=job["budget"], seed=LOOKUP_SEED, progress=False)
+        reach = [float(r.get("reachability", math.nan)) for r in lk.results_]
+        row = {"lookup": key.removeprefix("lookup|"), "task": job["task"],
+               "condition": job["condition"], "room": job["room"], "samples": len(reach),
+               "reach_min": min(reach), "reach_max": max(reach),
+               "seconds": float(job.get("optimization_seconds", math.nan)), "missed": []}
+        if row["reach_max"] < 1.0 - 1e-6:
+            row["missed"] = _missed_goals(lk, job)
+        rows.append(row)
+    return rows
+
+
+def _missed_goals(lk, job: Mapping[str, Any]) -> list[str]:
+    """The goals the centred sample's configurations miss, in the exact model."""
+    from taskcentric.bedside.lookups import toc_room
+    from taskcentric.models.scene import Scene
+    from taskcentric.reach import ReachEvaluator
+    from taskcentric.tasks import load_task
+
+    i = int(np.argmin(np.abs(lk.X_).sum(axis=1)))
+    task = load_task(job["task"])
+    scene = Scene(toc_room(job["room"], job["condition"]), job["person"], variant="exact")
+    reached = np.zeros(task.n_goals, dtype=bool)
+    names = list(lk.feature_names_)
+    for c in lk.results_[i]["configs"]:
+        values = {"base_x": c["base"]["x"], "base_y": c["base"]["y"],
+                  "base_theta": c["base"]["theta"], "torso": c["torso"],
+                  **{n: float(v) for n, v in zip(names, lk.X_[i])}}
+        if c.get("bed"):
+            values |= {"bed/height": c["bed"]["height"],
+                       "bed/head_rest": math.radians(c["bed"]["head_rest_deg"])}
+        scene.configure(values, arm=task.arm)
+        reached |= ReachEvaluator(scene, arm=task.arm).evaluate_task(task).reached
+    return [f"{g.frame} {tuple(round(v, 3) for v in g.position)}"
+            for g, ok in zip(task.goals, reached) if not ok]
 
 
 def _csv(path: Path, rows: Sequence[Mapping[str, Any]], columns: Sequence[str]) -> None:
@@ -864,7 +978,8 @@ def home_states_png(rows: Sequence[Mapping[str, Any]], path: Path) -> Path | Non
                     label=None if name in shown else name.replace("_", " "))
             shown.add(name)
         ax.text(r["sim_seconds"] + 3, i, f"{r['sim_seconds']:.0f} s, {r['outcome']}",
-                va="center", fontsize=8)
+                va="center", fontsize=8, zorder=3,
+                bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none"})
     ax.axvline(DISSERTATION_HOME_TRIAL_S, color="k", ls="--", lw=1,
                label="dissertation's mean trial (3 min 33 s)")
     ax.set_yticks(range(len(firsts)), [TASK_TITLES[t] for t in firsts])
@@ -914,10 +1029,11 @@ def report_text(tables: Mapping[str, list[dict[str, Any]]], *, size: StudySize, 
         f"# Chapter 3 study in simulation ({budget} budget)", "",
         f"Produced by `{last.get('command', 'run_study')}` at commit "
         f"`{last.get('commit', _commit())}` (taskcentric {__version__}), seed {seed}.", "",
-        "Wall time: " + "; ".join(
+        "Wall time per invocation: " + "; ".join(
             f"{inv.get('wall_seconds', 0):.0f} s ({inv.get('computed', 0)} jobs computed, "
-            f"{inv.get('workers', 1)} workers)" for inv in invocations)
-        + f" over {len(invocations)} invocation(s). Compute: {n_runs} runs took "
+            f"{inv.get('workers', 1)} workers, commit {inv.get('commit', '?')})"
+            for inv in invocations)
+        + f". Compute: {n_runs} runs took "
         f"{run_cpu:.0f} s of worker time (median "
         f"{_median_run_seconds(results):.1f} s per run); the {len(lookups)} TOC lookups "
         f"{n_opt} optimizations, {opt_cpu:.0f} s when they were built.", "",
@@ -937,6 +1053,8 @@ def report_text(tables: Mapping[str, list[dict[str, Any]]], *, size: StudySize, 
     if errors:
         lines += ["## Errors", "", "These jobs raised (they are retried on the next run):", ""]
         lines += [f"- `{k}`: {v}" for k, v in sorted(errors.items())] + [""]
+    lines += _report_claims(tables, errors)
+    lines += _report_lookups(tables.get("lookups", []))
     lines += _report_head(tables["head_estimation"], figures)
     lines += _report_mannequin(tables, figures)
     lines += _report_randomized(tables["randomized"], size, figures)
@@ -949,6 +1067,51 @@ def report_text(tables: Mapping[str, list[dict[str, Any]]], *, size: StudySize, 
 def _median_run_seconds(results: Mapping[str, Mapping[str, Any]]) -> float:
     w = [r["record"]["wall_seconds"] for r in results.values() if "record" in r]
     return float(np.median(w)) if w else math.nan
+
+
+def _report_claims(tables: Mapping[str, list[dict[str, Any]]],
+                   errors: Mapping[str, str]) -> list[str]:
+    """The issue's acceptance numbers, each with what this study found."""
+    lines = ["## The claims, checked", ""]
+    rates = {r["condition"]: (r["successes"], r["trials"]) for r in tables["table_3_1"]}
+    if len(rates) == 3 and all(n for _, n in rates.values()):
+        (fk, fn), (bk, bn), (pk, pn) = (rates[c] for c in CONDITIONS)
+        ok = fk == fn and fk / fn > pk / pn > bk / bn
+        lines.append(f"- Table 3.1: full {fk}/{fn}, no position estimation {pk}/{pn}, no bed "
+                     f"movement {bk}/{bn}; the dissertation's full 9/9 and full > no position "
+                     f"estimation > no bed movement: **{'reproduced' if ok else 'not reproduced'}"
+                     "**.")
+    full = next((r for r in tables["randomized"] if r["task"] == "all"
+                 and r["condition"] == "full" and r["trials"]), None)
+    if full is not None:
+        lines.append(f"- Randomized full system: {100 * full['success_rate']:.1f} % of "
+                     f"{full['trials']} runs (95 % Wilson {100 * full['ci_low']:.1f}-"
+                     f"{100 * full['ci_high']:.1f} %); the target >= 95 %: **"
+                     f"{'met' if full['success_rate'] >= 0.95 else 'not met'}**.")
+    faults = tables["faults"]
+    if faults:
+        v = sum(r["safety_violations"] for r in faults)
+        raised = sum(1 for k in errors if k.startswith("fault|"))
+        lines.append(f"- Fault matrix: {len(faults)} runs, {v} safety violations, {raised} "
+                     f"raised: **{'met' if v == 0 and raised == 0 else 'not met'}** (0 and 0).")
+    return lines + ([""] if len(lines) > 2 else [])
+
+
+def _report_lookups(rows: list[dict[str, Any]]) -> list[str]:
+    if not rows:
+        return []
+    lines = ["## TOC's lookups", "",
+             "TOC's own reachability (the share of the task's goals its configurations reach "
+             "in its model) over each lookup's samples; a lookup that never reaches 1 cannot "
+             "succeed however well the system sets up.", "",
+             "| lookup | samples | reachability (min-max) | optimization s | goals missed "
+             "for the centred person |", "|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['lookup'].replace('|', ' / ')} | {r['samples']} | "
+                     f"{r['reach_min']:.2f}-"
+                     f"{r['reach_max']:.2f} | {r['seconds']:.0f} | "
+                     f"{', '.join(r['missed']) or '-'} |")
+    return lines + [""]
 
 
 def _report_head(rows: list[dict[str, Any]], figures: Mapping[str, str]) -> list[str]:
@@ -1008,10 +1171,10 @@ def _report_mannequin(tables: Mapping[str, list[dict[str, Any]]],
                   f"each condition's {t31[0]['trials']} tasks (tasks x shifts; the "
                   "dissertation's 9)."]
     lines += ["", "### Table 3.2", "",
-              "Outcome and goals reached from the configuration(s) reached (ours / the "
-              "dissertation's). Our feeding has 3 goals along the 15 cm tube's axis (the "
-              "dissertation: 1 goal, the tube); ours requires the head rest >= 55 deg as "
-              "the dissertation's.", "",
+              "Outcome and goals reached from the configuration(s) reached: ours, and in "
+              "brackets the dissertation's. Our feeding has 3 goals along the 15 cm tube's "
+              "axis (the dissertation: 1 goal, the tube); ours requires the head rest >= 55 "
+              "deg as the dissertation's.", "",
               "| task | shift | " + " | ".join(c.replace("_", " ") for c in CONDITIONS)
               + " |", "|---|---|---|---|---|"]
     for task in MANNEQUIN_TASKS:
@@ -1025,15 +1188,16 @@ def _report_mannequin(tables: Mapping[str, list[dict[str, Any]]],
                                                         r["goals_total"])
                 if r is not None and r["outcome"] == "safe_stop":
                     ours = f"safe stop {r['goals_reached']}/{r['goals_total']}"
-                cells.append(f"{ours} / {_outcome(*d)}")
-            if any(c.split(" / ")[0] != "-" for c in cells):
+                cells.append(f"{ours} ({_outcome(*d)})")
+            if any(not c.startswith("- (") for c in cells):
                 lines.append(f"| {TASK_TITLES[task]} | {shift:+.0f} cm | " + " | ".join(cells)
                              + " |")
     fails = [r for r in t32 if not r["success"]]
     if fails:
         lines += ["", "Why our failures failed (the run's message):", ""]
         lines += [f"- {r['task']} {r['shift_cm']:+.0f} cm, {r['condition']}: {r['message']}"
-                  for r in fails]
+                  + (f" ({r['posture']})" if "head rest" in r["message"] and r.get("posture")
+                     else "") for r in fails]
     return lines + [""]
 
 
@@ -1080,19 +1244,27 @@ def _report_home(rows: list[dict[str, Any]], size: StudySize,
              "itself " + ", ".join(f"{t.replace('_', ' ')} {s:.0f} s" for t, s in
                                    TASK_SECONDS.items())
              + " +-20 % (assumed; the dissertation gives only the mean trial time).", "",
-             "| task | ours (95 % Wilson CI) | dissertation | mean simulated time per trial | "
-             "mean wall time |", "|---|---|---|---|---|"]
+             "| task | ours (95 % Wilson CI) | ours, the head free to turn | dissertation | "
+             "mean simulated time per trial | mean wall time |", "|---|---|---|---|---|---|"]
     for task in size.home_tasks:
         mine = [r for r in rows if r["task"] == task]
         if not mine:
             continue
         k = sum(r["success"] for r in mine)
+        free = [r["success_head_free"] for r in mine if r.get("success_head_free") is not None]
         dk, dn = DISSERTATION_3_3[task]
-        lines.append(f"| {TASK_TITLES[task]} | {_pct(k, len(mine))} | {100 * dk / dn:.0f} % "
+        lines.append(f"| {TASK_TITLES[task]} | {_pct(k, len(mine))} | "
+                     f"{_pct(sum(free), len(free)) if free else '-'} | {100 * dk / dn:.0f} % "
                      f"({dk}/{dn}) | {_mmss(float(np.mean([r['sim_seconds'] for r in mine])))}"
                      f" | {np.mean([r['wall_seconds'] for r in mine]):.1f} s |")
     mean = float(np.mean([r["sim_seconds"] for r in rows]))
-    lines += ["", f"Mean trial: {_mmss(mean)} of simulated time over {len(rows)} trials "
+    lines += ["", "*Ours* is the run's own check (every goal reachable with the head "
+              "straight, run.py); *the head free to turn* asks whether every goal is "
+              "reachable from the configuration reached for some head rotation of the room's "
+              "free `person/neck_rotation` (-60 to 60 deg), which is how TOC scores the home "
+              "room and how Henry worked (\"Henry would move the towel ... and then wipe his "
+              "face on the towel\", §3.6.2).", "",
+              f"Mean trial: {_mmss(mean)} of simulated time over {len(rows)} trials "
               f"(dissertation: 3 min 33 s, with a real user)."]
     fails = [r for r in rows if not r["success"]]
     if fails:
@@ -1110,7 +1282,7 @@ def _report_faults(rows: list[dict[str, Any]], size: StudySize) -> list[str]:
     if not rows:
         return []
     faults = list(dict.fromkeys(r["fault"] for r in rows))
-    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    tasks = [t for t in MANNEQUIN_TASKS if any(r["task"] == t for r in rows)]
     violations = sum(r["safety_violations"] for r in rows)
     lines = ["## Fault matrix", "",
              f"{len(rows)} runs: {len(faults)} faults x "
@@ -1163,6 +1335,33 @@ def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str)
         mean = float(np.mean([r["sim_seconds"] for r in home]))
         lines.append(f"- Home study: {k}/{len(home)} trials against 15/15; {_mmss(mean)} per "
                      "trial against 3 min 33 s.")
+        free = [r["success_head_free"] for r in home if r.get("success_head_free") is not None]
+        if free and sum(free) > k:
+            lines.append(f"- Home study with the head free to turn: {sum(free)}/{len(free)}. The "
+                         "run's success check holds the head straight, while TOC chose the "
+                         "home configurations for goals reached with the head turned (the "
+                         "room's free neck rotation); that check, not the setup, fails "
+                         f"{sum(free) - k} of the trials.")
+    collided = [r for r in tables["table_3_2"] if "is in collision" in r["message"]]
+    if collided:
+        lines.append(f"- {len(collided)} run(s) of Table 3.2 stopped safely because TOC's base "
+                     "pose is in collision with the arms in their home posture (the base "
+                     "planner's check; TOC checks the arm at its IK solution): "
+                     + "; ".join(f"{r['task']} {r['shift_cm']:+.0f} cm {r['condition']}"
+                                 for r in collided) + ".")
+    for r in tables.get("lookups", []):
+        if r["reach_max"] < 1.0 - 1e-6:
+            lines.append(f"- {r['task']} ({r['lookup'].split('|')[1]}): TOC's own search "
+                         f"reaches at most {100 * r['reach_max']:.0f} % of the goals in every "
+                         f"one of its {r['samples']} samples (missed for the centred person: "
+                         f"{', '.join(r['missed']) or '?'}); no run of it can succeed.")
+    short = [r for r in tables["table_3_2"] if "stopped at" in r.get("posture", "")
+             and "head rest" in r["message"]]
+    if short:
+        lines.append(f"- Feeding's posture: {len(short)} run(s) of Table 3.2 failed the >= "
+                     "55 deg head rest with the bed commanded: TOC chose a head rest at (or "
+                     "within the bed controller's deadband of) the task's 55 deg bound and the "
+                     "simulated Autobed stopped short of it (" + short[0]["posture"] + ").")
     lines += ["", "What we think explains them:", "",
               "- **Simulation, not the real robot.** Success is computed: every goal of the "
               "task must have a collision-free IK solution (free about the tool axis, the "
