@@ -188,7 +188,7 @@ def read_yaml(path: str | os.PathLike[str], *, kind: str = "file") -> Any:
 
 
 def _short(value: object, n: int = 60) -> str:
-    text = repr(value) if not isinstance(value, str) else repr(value)
+    text = repr(value)
     return text if len(text) <= n else text[: n - 3] + "..."
 
 

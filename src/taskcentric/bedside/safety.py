@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-import mujoco
 import numpy as np
 
 from taskcentric.bedside.sim.world import SimWorld
@@ -47,7 +46,6 @@ class SafetyMonitor:
                                   if bed and n.startswith(f"{bed}/")], dtype=int)
         gnames = [m.geom(i).name for i in range(m.ngeom)]
         self._robot_geom = np.array([n.startswith(ROBOT_PREFIX) for n in gnames])
-        self._person_geom = np.array([n.startswith("person/") for n in gnames])
         tools = {m.body(f"{ROBOT_PREFIX}{j.name.removesuffix('_joint')}_link").id
                  for side in self.world.scene.robot.arms
                  for j in self.world.scene.robot.arm(side).joints[-2:]}
@@ -88,32 +86,17 @@ class SafetyMonitor:
 
     def _contacts(self, user_doing_task: bool) -> None:
         w = self.world
-        m, d = w.model, w.data
-        saved_ct, saved_ca = m.geom_contype.copy(), m.geom_conaffinity.copy()
-        saved_bct, saved_bca = m.body_contype.copy(), m.body_conaffinity.copy()
-        try:  # robot against person only
-            collidable = m.geom_group == 1
-            m.geom_contype[:] = np.where(self._robot_geom & collidable, 1, 0)
-            m.geom_conaffinity[:] = np.where(self._person_geom & collidable, 1, 0)
-            m.body_contype[:] = 1
-            m.body_conaffinity[:] = 1
-            mujoco.mj_collision(m, d)
-            for i in range(d.ncon):
-                c = d.contact[i]
-                g1, g2 = int(c.geom1), int(c.geom2)
-                robot_g = g1 if self._robot_geom[g1] else g2
-                depth = -float(c.dist)
-                where = np.array(c.pos)
-                near_goal = (self.goals_world is not None and float(np.min(np.linalg.norm(
-                    self.goals_world[:, :3, 3] - where, axis=1))) <= GOAL_CONTACT_M)
-                allowed = user_doing_task and self._tool_geom[robot_g] and near_goal
-                if not allowed:
-                    self._violate("contact_outside_goals", w.time, robot=m.geom(robot_g).name,
-                                  depth_m=round(depth, 4))
-                if depth > PENETRATION_M and not allowed:
-                    self._violate("force_over_limit", w.time, robot=m.geom(robot_g).name,
-                                  depth_m=round(depth, 4))
-        finally:
-            m.geom_contype[:], m.geom_conaffinity[:] = saved_ct, saved_ca
-            m.body_contype[:], m.body_conaffinity[:] = saved_bct, saved_bca
-            w.scene._mode = None  # the scene's cached collision mode is no longer set
+        for c in w.scene.robot_person_contacts():
+            g1, g2 = int(c.geom1), int(c.geom2)
+            robot_g = g1 if self._robot_geom[g1] else g2
+            depth = -float(c.dist)
+            where = np.array(c.pos)
+            near_goal = (self.goals_world is not None and float(np.min(np.linalg.norm(
+                self.goals_world[:, :3, 3] - where, axis=1))) <= GOAL_CONTACT_M)
+            allowed = user_doing_task and self._tool_geom[robot_g] and near_goal
+            if not allowed:
+                self._violate("contact_outside_goals", w.time, robot=w.model.geom(robot_g).name,
+                              depth_m=round(depth, 4))
+            if depth > PENETRATION_M and not allowed:
+                self._violate("force_over_limit", w.time, robot=w.model.geom(robot_g).name,
+                              depth_m=round(depth, 4))

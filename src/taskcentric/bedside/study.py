@@ -478,8 +478,7 @@ def run_study(
         select_factory: replaces TOC's lookups (runs then go in this process).
         command: the command line, for the report.
     """
-    from taskcentric.digest import ProblemMismatchError
-    from taskcentric.toc.store import ResultStore
+    from taskcentric.evaluation.study import open_study_store
 
     if budget not in BUDGETS:
         raise InvalidInputError("--budget", budget, choices=BUDGETS)
@@ -490,14 +489,8 @@ def run_study(
     _check_planner()
     t0 = time.perf_counter()
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     problem = study_problem(size, budget=budget, seed=seed)
-    try:
-        store = ResultStore(out / "study.sqlite", problem)
-    except ProblemMismatchError as e:
-        raise ProblemMismatchError(e.path, e.differences, "this study's store",
-                                   "use another --out folder (or delete its study.sqlite "
-                                   "to start over)") from None
+    store = open_study_store(out, problem)
     try:
         jobs = study_jobs(size, seed, out)
         todo = {k: j for k, j in jobs.items() if k not in store}

@@ -153,6 +153,21 @@ class StudyResult:
     out: Path
 
 
+def open_study_store(out: Path, problem):
+    """The study store ``out/study.sqlite`` (the folder created if needed) bound to
+    ``problem``; another study's store is refused saying what differs."""
+    from taskcentric.digest import ProblemMismatchError
+    from taskcentric.toc.store import ResultStore
+
+    out.mkdir(parents=True, exist_ok=True)
+    try:
+        return ResultStore(out / "study.sqlite", problem)
+    except ProblemMismatchError as e:
+        raise ProblemMismatchError(e.path, e.differences, "this study's store",
+                                   "use another --out folder (or delete its study.sqlite "
+                                   "to start over)") from None
+
+
 def run_study(
     out: str | Path,
     *,
@@ -168,9 +183,6 @@ def run_study(
     progress: Callable[[int, int, str], None] | None = None,
 ) -> StudyResult:
     """Run (or resume) the study into ``out``: store, results.csv, report.md, figures."""
-    from taskcentric.digest import ProblemMismatchError
-    from taskcentric.toc.store import ResultStore
-
     for m in methods:
         if m not in METHODS:
             raise InvalidInputError("--methods", m, choices=METHODS)
@@ -188,13 +200,7 @@ def run_study(
     problem = study_problem(envs, tasks, methods, budget=budget, trials=trials, seed=seed,
                             person=person)
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    try:
-        store = ResultStore(out / "study.sqlite", problem)
-    except ProblemMismatchError as e:
-        raise ProblemMismatchError(e.path, e.differences, "this study's store",
-                                   "use another --out folder (or delete its study.sqlite "
-                                   "to start over)") from None
+    store = open_study_store(out, problem)
     try:
         return _run_study(out, store, envs=envs, tasks=tasks, methods=methods, budget=budget,
                           trials=trials, seed=seed, person=person, workers=workers,

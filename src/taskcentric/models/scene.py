@@ -302,6 +302,7 @@ class Scene:
         names = [m.geom(i).name for i in range(m.ngeom)]
         self.geom_names = names
         self._is_robot = np.array([n.startswith(ROBOT_PREFIX) for n in names])
+        self._is_person = np.array([n.startswith("person/") for n in names])
         self._arm_of = np.array(
             [
                 next((s for s in ("left", "right") if n.startswith(f"{ROBOT_PREFIX}{s}_")), "")
@@ -347,8 +348,9 @@ class Scene:
         self._geom_rbound = m.geom_rbound.copy()
 
     def _set_mode(self, mode: str, keep: NDArray[np.bool_] | None = None) -> None:
-        """Collision bits for a query: ``robot`` (whole robot vs environment) or an arm
-        name (that arm vs everything else). ``keep`` masks out obstacles (False) that
+        """Collision bits for a query: ``robot`` (whole robot vs environment),
+        ``robot_person`` (whole robot vs the person) or an arm name (that arm vs
+        everything else). ``keep`` masks out obstacles (False) that
         the query cannot touch."""
         if self._mode == mode and keep is None and not self._pruned:
             return
@@ -358,6 +360,9 @@ class Scene:
         if mode == "robot":  # the whole robot (arms as posed) against the environment
             ct[self._collidable & self._is_robot] = 1
             ca[self._env] = 1
+        elif mode == "robot_person":  # the whole robot against the person only
+            ct[self._collidable & self._is_robot] = 1
+            ca[self._collidable & self._is_person] = 1
         else:  # one arm against everything else, the robot's own body and other arm included
             # bits: 1 obstacles, 4 inflated person (arm links but the end effector),
             # 2 the person's exact twins (the end effector)
@@ -381,6 +386,12 @@ class Scene:
         m.body_contype[:] = bct
         m.body_conaffinity[:] = bca
         self._mode = mode
+
+    def robot_person_contacts(self) -> list[mujoco.MjContact]:
+        """The contacts between the robot (as posed) and the person, now."""
+        self._set_mode("robot_person")
+        mujoco.mj_collision(self.model, self.data)
+        return [self.data.contact[i] for i in range(self.data.ncon)]
 
     def robot_in_collision(self) -> bool:
         """Whether the robot (base, torso, head, arms as posed) touches the environment."""
