@@ -198,6 +198,7 @@ def sweep_problem(
     method: str,
     max_configs: int,
     seed: int,
+    pair_start: str = "sides",
 ) -> Problem:
     """The problem of one TOC optimization per sample (``toc build`` / :func:`run_sweep`).
 
@@ -214,6 +215,8 @@ def sweep_problem(
         "seed": str(int(seed)),
         "version": __version__,
     }
+    if pair_start != "sides":  # the default leaves older stores' digests as they were
+        components["pair_start"] = str(pair_start)
     labels = {"task": _label(task), "env": _label(env), "person": _label(person),
               "robot": _label(robot)}
     return Problem("toc_sweep", components, contents, labels)

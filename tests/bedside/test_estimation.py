@@ -29,6 +29,7 @@ from taskcentric.bedside.pressure import (
     PoseVariation,
     SimulatedPressureMat,
     reading_of,
+    skull_contact_offset,
 )
 from taskcentric.errors import InvalidInputError, UnknownNameError
 from taskcentric.models import human
@@ -56,11 +57,27 @@ def test_ours_on_noiseless_images(fits, k, pose):
     r = reading_of(person, pose)
     est = fits[person.name].estimate(r.image)
     h = r.truth.head
-    assert abs(est.y - h[1]) < 0.005
+    # a turned head rests beside its centre (the skull is no sphere): the image shows
+    # where it rests, so that is what the estimate finds
+    rest_y = h[1] + skull_contact_offset(pose.neck_rotation)
+    assert abs(est.y - rest_y) < 0.005
     assert abs(est.x - h[0]) < 0.005
     assert math.dist((est.x, est.y, est.z), h) < 0.02  # the model's head height: +-3 %
     assert est.yaw == pytest.approx(pose.yaw, abs=math.radians(1.5))
     assert est.estimator == "body_fit"
+
+
+def test_skull_contact_offset():
+    # straight up: under the centre; turned, away from the face, 1.8 cm at 30 deg
+    assert skull_contact_offset(0.0) == 0.0
+    assert skull_contact_offset(math.radians(30)) == pytest.approx(-0.018, abs=0.001)
+    assert skull_contact_offset(math.radians(-30)) == -skull_contact_offset(math.radians(30))
+    # the image follows it
+    turned = reading_of(MALE, BedPose(neck_rotation=math.radians(30)), sensor=None)
+    straight = reading_of(MALE, BedPose(), sensor=None)
+    est = BodyFitEstimator(MALE, window=1)
+    dy = est.estimate(turned.image).y - est.estimate(straight.image).y
+    assert dy == pytest.approx(-0.018, abs=0.004)
 
 
 def test_dissertation_estimator_on_noiseless_images():

@@ -161,3 +161,22 @@ def test_user_task_file_round_trip(tmp_path):
     )
     t = load_task(str(p))
     assert t.arm == "right" and t.weights == (0.75, 0.25)
+
+
+@pytest.mark.parametrize("name", ["bathing_legs", "adjusting_blanket"])
+def test_mannequin_foot_goals_lie_above_the_foot(flat_bed, name):
+    # the original's mannequin had no feet (one box over both legs); read as they are,
+    # its foot goals would lie inside our upright feet
+    import mujoco
+
+    m, d = flat_bed.model, flat_bed.data
+    task = load_task(name)
+    G = flat_bed.goals_world(task)
+    for side in ("left", "right"):
+        gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"person/foot_{side}")
+        R = d.geom_xmat[gid].reshape(3, 3)
+        top = d.geom_xpos[gid][2] + np.abs(R[2]) @ m.geom_size[gid]  # the box's highest point
+        for g, T in zip(task.goals, G):
+            if g.frame == f"foot_{side}":
+                clearance = T[2, 3] - top
+                assert 0.015 < clearance < 0.06, (name, side, clearance)

@@ -200,8 +200,7 @@ class ConfigureModelRobot(Step):
     def _command_bed_and_torso(self) -> None:
         c = self.sys.selected_config()
         if c.get("bed") and self.sys.bed_movable:
-            self.sys.devices.bed.command(height=c["bed"]["height"],
-                                         head_rest=math.radians(c["bed"]["head_rest_deg"]))
+            self.sys.devices.bed.command(**self.sys.bed_targets(c))
         self.sys.robot.torso.command(c["torso"])
         self.phase = "bed"
         self.waiting_for = ""

@@ -48,8 +48,13 @@ def add_parser(subparsers: Any) -> None:
                         "(the person assumed at the centre)")
     r.add_argument("--fault", action="append", default=[], metavar="NAME[@SECONDS]",
                    help=f"inject a fault: {', '.join(FAULTS)}")
-    r.add_argument("--budget", choices=("quick", "paper"), default="quick",
-                   help="the budget of the lookup built on first use (default quick)")
+    r.add_argument("--budget", choices=("quick", "paper"), default="paper",
+                   help="the budget of the lookup built on first use: paper (default; 9 "
+                        "optimizations over where the person may lie, about 2-13 min on one "
+                        "core) or quick (one, the person centred: a smoke test, blind to "
+                        "where the person is)")
+    r.add_argument("--workers", type=ca.workers_arg, default=1,
+                   help="processes for building a lookup (default 1)")
     r.add_argument("--seed", type=ca.seed_arg, default=0, help=SEED_HELP)
     r.add_argument("--json", action="store_true", help="print result.json")
     r.add_argument("--out", required=True, type=ca.path_arg, help="directory for the run")
@@ -70,7 +75,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_spec(spec)
     out = output_dir(args.out)
     select = selector(spec.task, spec.room, person, condition=spec.condition,
-                      budget=args.budget, progress=True)
+                      budget=args.budget, workers=args.workers, progress=True)
     result = run_setup(spec, select)
     write_outputs(result, out, load_task(spec.task))
     rec = result.record

@@ -18,6 +18,7 @@ state instead of raising.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Protocol, runtime_checkable
@@ -72,6 +73,11 @@ class Bed(Protocol):
     @property
     def state(self) -> BedState:
         """The sensed configuration (with sensor noise) and the controller's motion."""
+
+    @property
+    def tolerance(self) -> Mapping[str, float]:
+        """How far from a target the controller stops: ``height`` [m], ``head_rest``
+        and ``leg_rest`` [rad] (the Autobed's deadband: 1 cm, 2 deg, 4 deg)."""
 
 
 # ---------------------------------------------------------------------------- mat

@@ -35,6 +35,10 @@ from taskcentric.errors import InvalidInputError
 SAMPLES = {"quick": 1, "paper": 9}
 METHOD = {"quick": "toc", "paper": "toc_robust"}
 SEARCH = {"quick": "quick", "paper": "quick"}
+# the quick lookups' single search restarts its pair from the two single runs when the
+# first pair leaves goals unreached (TocSearch's "auto"): bathing the legs needs two
+# configurations, and one pair start found them for 3 of 4 seeds, both for 4 of 4
+PAIR_START = {"quick": "auto", "paper": "sides"}
 
 
 def cache_dir() -> Path:
@@ -86,7 +90,7 @@ def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
         raise InvalidInputError("--budget", budget, choices=SAMPLES)
     method, search = METHOD[budget], SEARCH[budget]
     problem = sweep_problem(task, room, person=person, budget=search, method=method,
-                            max_configs=2, seed=seed)
+                            max_configs=2, seed=seed, pair_start=PAIR_START[budget])
     folder = cache_dir()
     folder.mkdir(parents=True, exist_ok=True)
     stem = f"{task}_{Path(room).stem}_{Path(person).stem}_{budget}_{problem.digest[:12]}"
@@ -101,7 +105,7 @@ def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
     with ResultStore(folder / f"{stem}.sqlite", problem) as store:
         report = run_sweep(task, room, person=person, samples=samples, store=store,
                            budget=search, seed=seed, max_configs=2, method=method,
-                           workers=workers, progress=progress)
+                           workers=workers, progress=progress, pair_start=PAIR_START[budget])
         lookup = ConfigLookup.from_store(store, keys=report.keys)
     lookup.save(lookup_path)
     return lookup

@@ -306,6 +306,11 @@ class BedPose:
         shoulder_abduction: (left, right) arm abduction added to the posture's
             (+ away from the body, in the mattress plane).
         hip_abduction: (left, right) leg abduction added to the posture's.
+        head_contact: where the skull rests on the mattress relative to the head
+            centre, ``(along, across)`` the bed [m], on top of what the head's turn
+            does (see :func:`skull_contact_offset`): a person's own skull shape
+            and hair. The body model's head is a sphere, whose support is always
+            straight under its centre; a real head's is not.
     """
 
     offset_x: float = 0.0
@@ -315,6 +320,28 @@ class BedPose:
     neck_tilt: float = 0.0
     shoulder_abduction: tuple[float, float] = (0.0, 0.0)
     hip_abduction: tuple[float, float] = (0.0, 0.0)
+    head_contact: tuple[float, float] = (0.0, 0.0)
+
+
+# The skull seen from above the face as an ellipse: half its length (glabella to
+# the back of the head) and half its breadth, ANSUR II men's means 199.5 and
+# 154.3 mm (reference human/anthropometrics.yaml).
+SKULL_HALF_LENGTH = 0.0998
+SKULL_HALF_BREADTH = 0.0772
+
+
+def skull_contact_offset(neck_rotation: float, half_length: float = SKULL_HALF_LENGTH,
+                         half_breadth: float = SKULL_HALF_BREADTH) -> float:
+    """How far the skull's lowest point lies across the bed from the head centre [m]
+    when the face turns by ``neck_rotation`` [rad] (+ to the person's left, bed +y).
+
+    The lowest point of an ellipse turned by ``t`` lies ``(a^2 - b^2) sin t cos t /
+    sqrt(a^2 cos^2 t + b^2 sin^2 t)`` beside its centre, away from the face: 1.8 cm
+    for a 30 deg turn, 3 mm for 5 deg.
+    """
+    a, b, t = half_length, half_breadth, neck_rotation
+    c, s = math.cos(t), math.sin(t)
+    return -(a * a - b * b) * s * c / math.sqrt(a * a * c * c + b * b * s * s)
 
 
 @dataclass(frozen=True)
@@ -326,11 +353,14 @@ class PoseVariation:
     ``+-offset_y_range``, ``offset_x`` normal with ``offset_x_sigma``), a slight
     skew (``yaw_sigma``), arms and legs apart (abduction uniform in
     ``*_abduction_range``, each side drawn separately), a head turn
-    (``neck_rotation_sigma``). Per image (:meth:`image_pose`): small shifts of
+    (``neck_rotation_sigma``), where the skull rests (``head_contact_sigma``,
+    along and across). Per image (:meth:`image_pose`): small shifts of
     the whole body (``shift_sigma``, breathing and fidgeting), skew, head turn
     and tilt, and limb angles (``limb_sigma``).
     The defaults describe people asked to lie comfortably, looking straight up,
-    as in the dissertation's §3.4 study (assumed values).
+    as in the dissertation's §3.4 study (assumed values; the skull's resting
+    point: 1.5 cm along and 1 cm across, for the asymmetry of real skulls and
+    hair, assumed).
     """
 
     offset_y_range: float = 0.10
@@ -344,11 +374,13 @@ class PoseVariation:
     image_neck_rotation_sigma: float = math.radians(3.0)
     image_neck_tilt_sigma: float = math.radians(3.0)
     limb_sigma: float = math.radians(2.0)
+    head_contact_sigma: tuple[float, float] = (0.015, 0.010)
 
     def session_pose(self, rng: np.random.Generator, base: BedPose = BedPose()) -> BedPose:
         """A pose a person might settle into, around ``base``."""
         sa = rng.uniform(*self.shoulder_abduction_range, size=2)
         ha = rng.uniform(*self.hip_abduction_range, size=2)
+        hc = rng.normal(0.0, 1.0, size=2) * np.asarray(self.head_contact_sigma)
         return replace(
             base,
             offset_x=base.offset_x + rng.normal(0.0, self.offset_x_sigma),
@@ -358,6 +390,7 @@ class PoseVariation:
             shoulder_abduction=(base.shoulder_abduction[0] + sa[0],
                                 base.shoulder_abduction[1] + sa[1]),
             hip_abduction=(base.hip_abduction[0] + ha[0], base.hip_abduction[1] + ha[1]),
+            head_contact=(base.head_contact[0] + hc[0], base.head_contact[1] + hc[1]),
         )
 
     def image_pose(self, rng: np.random.Generator, base: BedPose) -> BedPose:
@@ -382,7 +415,7 @@ STILL = PoseVariation(
     offset_y_range=0.0, offset_x_sigma=0.0, yaw_sigma=0.0, shoulder_abduction_range=(0.0, 0.0),
     hip_abduction_range=(0.0, 0.0), neck_rotation_sigma=0.0, shift_sigma=0.0,
     image_yaw_sigma=0.0, image_neck_rotation_sigma=0.0, image_neck_tilt_sigma=0.0,
-    limb_sigma=0.0,
+    limb_sigma=0.0, head_contact_sigma=(0.0, 0.0),
 )  # fmt: skip
 """No pose variation: every image of the base pose."""
 
@@ -472,6 +505,7 @@ class PersonOnBed:
                 body[j] == body[i] or parent[body[j]] == body[i] or parent[body[i]] == body[j]))
             for i in range(len(order))
         )  # fmt: skip
+        self._head = self.names.index("head")
         self._qadr = {m.joint(j).name: int(m.jnt_qposadr[j]) for j in range(m.njnt)}
         self._sites = {m.site(i).name.removeprefix("person/"): i for i in range(m.nsite)}
 
@@ -506,6 +540,12 @@ class PersonOnBed:
         axis = d.geom_xmat[c].reshape(-1, 3, 3)[:, :, 2]
         half = m.geom_size[c, 1][:, None]
         b = self._boxes
+        pos = pos.copy()
+        # the skull rests where its shape puts it, not under the sphere's centre: move
+        # the head's sphere by that much (its load; the head frame stays the truth)
+        shift = np.array([pose.head_contact[0],
+                          pose.head_contact[1] + skull_contact_offset(pose.neck_rotation), 0.0])
+        pos[self._head] += _yawed(shift, pose.yaw)
         com = np.concatenate([pos, d.geom_xpos[b]])
         frames = {n: d.site_xpos[i].copy() for n, i in self._sites.items()}
         return PosedBody(
@@ -515,6 +555,11 @@ class PersonOnBed:
             mass=self.mass, com=com, neighbours=self.neighbours, head=frames["head"],
             frames=frames, pose=pose,
         )  # fmt: skip
+
+
+def _yawed(v: FloatArray, yaw: float) -> FloatArray:
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
 
 
 # ---------------------------------------------------------------------------

@@ -10,7 +10,9 @@ Success is the dissertation's (§3.5.2): after the autonomous setup, every goal
 of the task is reachable collision-free (5-DoF: free about the tool axis, as
 the PR2's infinite-roll wrist makes them) from the configuration(s) actually
 reached, in the exact model of the real, shifted person, without the user
-moving the bed or the base; feeding also needs the head rest >= 55 deg.
+moving the bed or the base; feeding also needs the head rest >= 55 deg. Where
+the room lets the person turn the head, a goal counts as reached at any of the
+room's head angles (the dissertation's rule for Henry).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -284,21 +286,35 @@ def _achieved(world: SimWorld, system: BedsideSystem) -> dict[str, Any]:
 def evaluate_success(world: SimWorld, task, achieved: list[dict[str, Any]], arm: str = "left"
                      ) -> tuple[np.ndarray, bool]:
     """Which goals are reachable from the achieved configurations in the true scene, and
-    whether the feeding posture holds; ``(reached (n_goals,), posture_ok)``."""
+    whether the feeding posture holds; ``(reached (n_goals,), posture_ok)``.
+
+    Where the room lets the person turn the head (a ``free`` ``person/neck_rotation``,
+    as Henry's room), a goal counts as reached if one of the room's head angles
+    reaches it: the dissertation's rule (original_system.md §2.1), since the user
+    turns toward the tool once control passes to him.
+    """
     from taskcentric.reach import ReachEvaluator
 
     reached = np.zeros(task.n_goals, dtype=bool)
     posture_ok = True
     saved_arm = world.arm_q(arm)
+    saved_truth = world.truth
+    neck = world.scene.parameters.get("person/neck_rotation")
+    necks = (neck.values or (neck.default,)) if neck is not None and neck.role == "free" else (
+        saved_truth.neck_rotation,)
     for a in achieved:
         for k in ("base_x", "base_y", "base_theta", "torso", "bed/height", "bed/head_rest"):
             world.set(k, a[k])
-        world.sync()
-        ev = ReachEvaluator(world.scene, arm=arm)
-        reached |= ev.evaluate_task(task).reached
+        for v in necks:
+            world.truth = replace(saved_truth, neck_rotation=float(v))
+            world.set("base_x", a["base_x"])  # marks the scene for re-sync
+            world.sync()
+            ev = ReachEvaluator(world.scene, arm=arm)
+            reached |= ev.evaluate_task(task).reached
         if task.name == "feeding" and math.degrees(a["bed/head_rest"]) < (
                 FEEDING_MIN_HEAD_REST_DEG - 1e-6):
             posture_ok = False
+    world.truth = saved_truth
     world.set_arm_q(arm, saved_arm)
     world.sync()
     return reached, posture_ok

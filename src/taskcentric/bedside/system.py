@@ -33,6 +33,7 @@ from taskcentric.bedside.actions import ARM_HOME, STEPS, Outcome, Step, task_are
 from taskcentric.bedside.devices import Devices, Motion
 from taskcentric.bedside.log import Trace
 from taskcentric.errors import TaskcentricError
+from taskcentric.tasks.spec import load_task
 
 MODEL = "autobed"
 CONDITIONS = ("full", "no_bed_movement", "no_position_estimation")
@@ -434,15 +435,35 @@ class BedsideSystem:
         at_goal = self.selection is not None and self._base_at_goal(self.selected_config())
         return near and not at_goal
 
+    def bed_targets(self, c: Mapping[str, Any]) -> dict[str, float]:
+        """What to command the bed for configuration ``c``: ``height`` [m], ``head_rest`` [rad].
+
+        The bed's controller stops anywhere within its tolerance of a target, so a
+        target on the edge of the task's own bounds (feeding needs the head rest
+        at 55 deg or more; TOC often chooses exactly 55) is moved inside them by
+        the tolerance plus half a degree / half a centimetre: the bed then
+        stops inside the bounds whichever side it comes from.
+        """
+        targets = {"height": float(c["bed"]["height"]),
+                   "head_rest": math.radians(c["bed"]["head_rest_deg"])}
+        tol = self.devices.bed.tolerance
+        margin = {"height": 0.005, "head_rest": math.radians(0.5)}
+        for name, cons in load_task(self.task_name).constraints.items():
+            dof = name.rsplit("/", 1)[-1]
+            if dof in targets:
+                lo, hi = cons["bounds"]
+                pad = tol[dof] + margin[dof]
+                targets[dof] = min(max(targets[dof], lo + pad), max(hi - pad, lo + pad))
+        return targets
+
     def _bed_configured(self, c: Mapping[str, Any]) -> bool:
         if not c.get("bed") or not self.bed_movable:
             return True
-        from taskcentric.bedside.sim.bed import DEADBAND
-
         s = self.devices.bed.state
-        return (abs(s.height - c["bed"]["height"]) <= DEADBAND["height"] + 0.005 and
-                abs(s.head_rest - math.radians(c["bed"]["head_rest_deg"]))
-                <= DEADBAND["head_rest"] + math.radians(1.0))
+        target = self.bed_targets(c)
+        tol = self.devices.bed.tolerance
+        return (abs(s.height - target["height"]) <= tol["height"] + 0.005 and
+                abs(s.head_rest - target["head_rest"]) <= tol["head_rest"] + math.radians(1.0))
 
     def _base_at_goal(self, c: Mapping[str, Any]) -> bool:
         x, y, th = self.robot.base.state.pose

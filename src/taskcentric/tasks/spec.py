@@ -82,6 +82,10 @@ SUPINE_AXES: dict[str, NDArray[np.float64]] = {
 THIGH_TILT = float(np.arctan2(0.11044, 0.41218))
 CALF_TILT = float(np.arctan2(0.03188, 0.41279))
 _MANNEQUIN = _HEADLIKE  # x out of the body, z toward the head, for every frame
+# The mannequin's leg box is 0.16 m thick at 1.755 m (original_system.md §2.2), so
+# its top is 0.08 m above the ankle's axis; our foot's top (the toes, supine) is
+# foot_length - heel = 0.271 - 0.050 = 0.221 m above the ankle (male 50th).
+MANNEQUIN_FOOT_RISE = 0.221 - 0.080
 
 
 def ours_R_original(frame: str, convention: str) -> NDArray[np.float64]:
@@ -97,6 +101,13 @@ def ours_R_original(frame: str, convention: str) -> NDArray[np.float64]:
     if convention == "original_mannequin":
         return SUPINE_AXES[frame].T @ _MANNEQUIN
     raise UnknownNameError("goal convention", convention, CONVENTIONS)
+
+
+def ours_offset_original(frame: str, convention: str) -> NDArray[np.float64]:
+    """Translation [m], in our frame, added to a converted goal's position (see above)."""
+    if convention == "original_mannequin" and frame.startswith("foot_"):
+        return np.array([MANNEQUIN_FOOT_RISE, 0.0, 0.0])
+    return np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -178,7 +189,7 @@ def parse_task(d: object, src: str = "<task>") -> TaskSpec:
     for g in f.goals:
         quat = np.array(g.quaternion_xyzw, dtype=float)
         R = ours_R_original(g.frame, g.convention)
-        pos = R @ np.array(g.position, dtype=float)
+        pos = R @ np.array(g.position, dtype=float) + ours_offset_original(g.frame, g.convention)
         rot = R @ quat_xyzw_to_matrix(quat / np.linalg.norm(quat))
         goals.append(
             TaskGoal(

@@ -53,6 +53,7 @@ def optimize(
     exact_scene: Scene | None = None,
     error_model: str = "dissertation",
     effort: str = "standard",
+    pair_start: str = "sides",
 ) -> dict[str, Any]:
     """Choose configurations for ``task`` in room ``env``; returns the result dict.
 
@@ -60,7 +61,8 @@ def optimize(
     among TOC's candidates and refines them for success under ``error_model`` on
     the exact models (``exact_scene``, built when not given), with
     ``robust_samples`` draws and ``effort`` (:data:`~taskcentric.toc.robust.EFFORTS`);
-    ``toc`` is the dissertation's objective alone.
+    ``toc`` is the dissertation's objective alone. ``pair_start`` how the search
+    starts its pair of configurations (:class:`~taskcentric.toc.search.TocSearch`).
 
     ``objective``/``capability_map``/``target`` select a baseline's objective (see
     :class:`~taskcentric.toc.scoring.TocScorer`) and an early-stop score.
@@ -101,7 +103,8 @@ def optimize(
               capability_map=capability_map)
     scorer = TocScorer(scene, spec, **kw)
     settings = dataclasses.replace(SearchSettings.for_budget(budget), target=target)
-    search = TocSearch(scorer, bounds=all_bounds, settings=settings, seed=seed, progress=progress)
+    search = TocSearch(scorer, bounds=all_bounds, settings=settings, seed=seed, progress=progress,
+                       pair_start=pair_start)
     res = search.search(max_configs)
     validation = None
     if robust:

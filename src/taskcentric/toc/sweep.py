@@ -160,6 +160,7 @@ def _optimize_job(job: dict[str, Any]) -> dict[str, Any]:
         max_configs=job["max_configs"],
         uncontrollable=job["uncontrollable"],
         method=job.get("method", "toc_robust"),
+        pair_start=job.get("pair_start", "sides"),
     )
 
 
@@ -177,6 +178,7 @@ def run_sweep(
     scheduler: str | None = None,
     progress: bool | ProgressCallback = True,
     method: str = "toc_robust",
+    pair_start: str = "sides",
 ) -> SweepReport:
     """Optimize every sample not yet in ``store``; each result is stored as it arrives.
 
@@ -186,7 +188,7 @@ def run_sweep(
         store: where results go, opened for writing for this very problem
             (:func:`~taskcentric.digest.sweep_problem` of these arguments); another
             problem is refused, saying what differs.
-        budget, max_configs, method: as for ``optimize``. Each sample's optimizer seed is
+        budget, max_configs, method, pair_start: as for ``optimize``. Each sample's optimizer seed is
             :func:`sample_seed` of ``seed`` and the sample key.
         workers: 1 runs in this process; more runs a local process pool.
         scheduler: ``tcp://HOST:PORT`` of a Dask scheduler to run on instead (needs
@@ -216,7 +218,7 @@ def run_sweep(
     if not store.writable:
         raise InvalidInputError("store", str(store.path), "a store opened for writing")
     store.check(sweep_problem(task, env, person=person, budget=budget, method=method,
-                              max_configs=max_configs, seed=seed))
+                              max_configs=max_configs, seed=seed, pair_start=pair_start))
 
     allowed = set(Scene(env, person).parameter_names("uncontrollable"))
     by_key: dict[str, dict[str, float]] = {}
@@ -236,6 +238,7 @@ def run_sweep(
             budget=budget,
             max_configs=max_configs,
             method=method,
+            pair_start=pair_start,
             seed=sample_seed(seed, key),
             uncontrollable=by_key[key],
         )

@@ -64,6 +64,10 @@ class SimBed:
         self.motion = Motion.MOVING
         self._since_progress = 0.0
 
+    @property
+    def tolerance(self) -> dict[str, float]:
+        return dict(DEADBAND)
+
     def stop(self) -> None:
         self.target = dict.fromkeys(DOFS)
         self.motion = Motion.STOPPED
