@@ -188,8 +188,8 @@ def run_sweep(
         store: where results go, opened for writing for this very problem
             (:func:`~taskcentric.digest.sweep_problem` of these arguments); another
             problem is refused, saying what differs.
-        budget, max_configs, method, pair_start: as for ``optimize``. Each sample's optimizer seed is
-            :func:`sample_seed` of ``seed`` and the sample key.
+        budget, max_configs, method, pair_start: as for ``optimize``. Each sample's
+            optimizer seed is :func:`sample_seed` of ``seed`` and the sample key.
         workers: 1 runs in this process; more runs a local process pool.
         scheduler: ``tcp://HOST:PORT`` of a Dask scheduler to run on instead (needs
             ``distributed``, and taskcentric installed on the workers).
