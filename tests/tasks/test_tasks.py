@@ -163,12 +163,15 @@ def test_user_task_file_round_trip(tmp_path):
     assert t.arm == "right" and t.weights == (0.75, 0.25)
 
 
+@pytest.mark.parametrize("person", ["male_50th", "henry"])
 @pytest.mark.parametrize("name", ["bathing_legs", "adjusting_blanket"])
-def test_mannequin_foot_goals_lie_above_the_foot(flat_bed, name):
+def test_mannequin_foot_goals_lie_above_the_foot(name, person):
     # the original's mannequin had no feet (one box over both legs); read as they are,
     # its foot goals would lie inside our upright feet
     import mujoco
 
+    flat_bed = Scene("bed", person, variant="exact")
+    flat_bed.configure({"bed/height": 0.0, "bed/head_rest": 0.0, "base_x": 3.0})
     m, d = flat_bed.model, flat_bed.data
     task = load_task(name)
     G = flat_bed.goals_world(task)
@@ -179,4 +182,4 @@ def test_mannequin_foot_goals_lie_above_the_foot(flat_bed, name):
         for g, T in zip(task.goals, G):
             if g.frame == f"foot_{side}":
                 clearance = T[2, 3] - top
-                assert 0.015 < clearance < 0.06, (name, side, clearance)
+                assert 0.035 < clearance < 0.08, (name, person, side, clearance)

@@ -62,9 +62,11 @@ def add_parser(subparsers: Any) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    from taskcentric.bedside.estimation import known_model
     from taskcentric.bedside.lookups import selector
     from taskcentric.bedside.run import RunSpec, check_spec, parse_fault, run_setup, write_outputs
     from taskcentric.fileio import output_dir
+    from taskcentric.models.human import load_person
     from taskcentric.tasks import load_task
 
     faults = dict(parse_fault(f) for f in args.fault)
@@ -75,7 +77,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     check_spec(spec)
     out = output_dir(args.out)
     select = selector(spec.task, spec.room, person, condition=spec.condition,
-                      budget=args.budget, workers=args.workers, progress=True)
+                      budget=args.budget, workers=args.workers, progress=True,
+                      person_model=known_model(load_person(person)))
     result = run_setup(spec, select)
     write_outputs(result, out, load_task(spec.task))
     rec = result.record

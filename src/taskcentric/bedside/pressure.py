@@ -566,6 +566,9 @@ def _yawed(v: FloatArray, yaw: float) -> FloatArray:
 # the mattress and the sensor
 
 
+RESTING_SEGMENTS = frozenset({"pelvis", "thigh", "shin", "foot"})
+
+
 @dataclass(frozen=True)
 class Mattress:
     """The soft mattress under the mat (a Winkler foundation).
@@ -574,12 +577,20 @@ class Mattress:
         stiffness: spring per unit area, pressure per penetration [Pa/m].
         contact_gap_m: a segment whose lowest point lies more than this above the
             undeformed surface does not touch it [m].
+        resting_gap_m: the same for the segments that rest on the seat section by
+            gravity (:data:`RESTING_SEGMENTS`: pelvis and legs) [m]. The posture
+            (:func:`taskcentric.models.human.posture_supine_on_bed`) keeps a person
+            who lies toward the head on a raised head rest with the pelvis and legs
+            floating, by up to 4.8 cm (5 cm toward the head, head rest 75 deg); with
+            2 cm they left the image in some frames and the summed load flickered
+            between 35 and 18 kg. A real pelvis sits on the seat.
         supersample: points per taxel side where the springs are evaluated (the taxel
             integrates the pressure over its area).
     """
 
     stiffness: float = 2.0e5
     contact_gap_m: float = 0.02
+    resting_gap_m: float = 0.06
     supersample: int = 2
 
     def __post_init__(self) -> None:
@@ -792,7 +803,9 @@ def load_image(body: PosedBody, geometry: MatGeometry, mattress: Mattress = Matt
     one-dimensional solve for the sink alone).
     """
     grid = _grid(geometry, bed, mattress.supersample)
-    contact = body.lowest_heights(geometry) <= mattress.contact_gap_m
+    resting = np.array([n.rsplit("_", 1)[0] in RESTING_SEGMENTS for n in body.names])
+    gap = np.where(resting, mattress.resting_gap_m, mattress.contact_gap_m)
+    contact = body.lowest_heights(geometry) <= gap
     eff_mass, carried = _hand_over(body, contact)
     tu, tv, _ = geometry.bed_to_uv(carried)
     target = np.stack([tu, tv], axis=1)

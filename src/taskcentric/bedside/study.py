@@ -345,19 +345,23 @@ def lookup_jobs(jobs: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, An
     return dict(sorted(out.items(), key=lambda kv: -cost.get(kv[1]["task"], 1)))
 
 
-def _selector(task: str, room: str, person: str, condition: str, budget: str):
-    from taskcentric.bedside.lookups import cache_dir
+def _library_selector(task: str, room: str, person: str, condition: str, budget: str,
+                      run_person: str):
+    from taskcentric.bedside.estimation import known_model
+    from taskcentric.bedside.lookups import LibrarySelector, cache_dir, toc_room
+    from taskcentric.models.human import load_person
 
-    return _cached_selector(task, room, person, condition, budget, str(cache_dir()))
+    lookup = _cached_lookup(task, room, person, condition, budget, str(cache_dir()))
+    return LibrarySelector(lookup, task, toc_room(room, condition),
+                           known_model(load_person(run_person)))
 
 
 @lru_cache(maxsize=32)
-def _cached_selector(task: str, room: str, person: str, condition: str, budget: str,
-                     cache: str):
-    from taskcentric.bedside.lookups import selector
+def _cached_lookup(task: str, room: str, person: str, condition: str, budget: str, cache: str):
+    from taskcentric.bedside.lookups import build_lookup, toc_room
 
-    return selector(task, room, person, condition=condition, budget=budget, seed=LOOKUP_SEED,
-                    progress=False)
+    return build_lookup(task, toc_room(room, condition), person, budget=budget,
+                        seed=LOOKUP_SEED, progress=False)
 
 
 def build_lookup_job(job: dict[str, Any]) -> dict[str, Any]:
@@ -387,8 +391,14 @@ def run_job(job: dict[str, Any],
     from taskcentric.bedside.run import RunSpec, run_setup
 
     lk = job["lookup"]
-    factory = select_factory or _selector
-    select = factory(lk["task"], lk["room"], lk["person"], lk["condition"], lk["budget"])
+    if select_factory is None:
+        # the system knows the person's stature and mass: TOC's stored configurations
+        # are chosen among for them (lookups.LibrarySelector)
+        select = _library_selector(lk["task"], lk["room"], lk["person"], lk["condition"],
+                                   lk["budget"], job["spec"]["person"])
+    else:
+        select = select_factory(lk["task"], lk["room"], lk["person"], lk["condition"],
+                                lk["budget"])
     result = run_setup(RunSpec(**job["spec"]), select)
     keep = {k: v for k, v in job.items() if k not in ("spec", "lookup")}
     if job["kind"] == "home":

@@ -63,6 +63,7 @@ class Selection:
     query: dict[str, float]
     distance: float
     score: float | None = None
+    how: str = "nearest sample"
 
 
 class BedsideSystem:
@@ -517,11 +518,12 @@ class BedsideSystem:
         x, y, _ = self.robot.base.state.pose
         order = sorted(range(len(sel.configs)), key=lambda i: math.hypot(
             sel.configs[i]["base"]["x"] - x, sel.configs[i]["base"]["y"] - y))
-        sel = Selection([sel.configs[i] for i in order], sel.query, sel.distance, sel.score)
+        sel = Selection([sel.configs[i] for i in order], sel.query, sel.distance, sel.score,
+                        sel.how)
         self.selection = sel
         self.offsets_used = dict(offsets)
         self.trace.log("message", text="configurations selected", query=sel.query,
-                       configs=sel.configs, distance=sel.distance)
+                       configs=sel.configs, distance=sel.distance, how=sel.how)
         return Outcome(True)
 
     def selected_config(self) -> dict[str, Any]:

@@ -83,9 +83,13 @@ THIGH_TILT = float(np.arctan2(0.11044, 0.41218))
 CALF_TILT = float(np.arctan2(0.03188, 0.41279))
 _MANNEQUIN = _HEADLIKE  # x out of the body, z toward the head, for every frame
 # The mannequin's leg box is 0.16 m thick at 1.755 m (original_system.md §2.2), so
-# its top is 0.08 m above the ankle's axis; our foot's top (the toes, supine) is
-# foot_length - heel = 0.271 - 0.050 = 0.221 m above the ankle (male 50th).
-MANNEQUIN_FOOT_RISE = 0.221 - 0.080
+# its top is 0.08 m above the ankle's axis, and the goal 0.04 m above that. Our
+# foot's top (the toes, supine) lies foot_length - heel above the ankle: 0.221 m for
+# the 50th-percentile male, 0.251 m at 1.95 m stature (foot length scales with it).
+# The rise keeps the original's 4 cm (0.12 - 0.08) above the toes up to 1.95 m (7 cm
+# at 1.75 m): 0.251 - 0.080. (With 0.221 - 0.080, Henry's 1.90 m feet kept 1.7 cm, less than the
+# optimization model's 1.2x longer feet: TOC reached neither foot.)
+MANNEQUIN_FOOT_RISE = 0.251 - 0.080
 
 
 def ours_R_original(frame: str, convention: str) -> NDArray[np.float64]:

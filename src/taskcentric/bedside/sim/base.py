@@ -31,8 +31,12 @@ one control cycle per :meth:`SimWorld.step`:
    placement error of the Monte Carlo evaluation of Chapter 2.
 
 The servo (as hrl_pr2_ar_servo in the original, a straight approach on the
-bed's AR tag) moves only on cycles with a fresh tag detection. Without one it
-holds still; after ``tag_patience_s`` (1 s) without a detection it gives up:
+bed's AR tag) moves only on cycles with a fresh tag detection once it has
+seen the tag. Until then it approaches along the path at the servo's speed
+(from the foot of the bed a raised head rest hides the tag until about 0.15 m
+before the goal; measured on a study trial whose servo, waiting at 0.3 m,
+never started); it never ends at the goal without a detection. Without one
+it holds still; after ``tag_patience_s`` (1 s) without a detection it gives up:
 motion BLOCKED, message ``tag lost: ...``. The detection's pose is not fed
 back into the servo, which steers on the true pose: the servo's accuracy is
 what the room's error model stands for, and adding the detector's noise on
@@ -610,6 +614,7 @@ class SimBase:
         self._servo = True
         self.open_loop = False
         self._waited = 0.0
+        self._acquired = False  # the servo has seen the tag
         self._teleop: tuple[float, float, float] | None = None
         world.add_ticker("base", self.tick)
 
@@ -641,6 +646,7 @@ class SimBase:
         self._timeout = float(timeout_s)
         self._k = 0
         self._waited = 0.0
+        self._acquired = False
         self.trajectory = None
         w = self.world
         w.sync()
@@ -771,13 +777,17 @@ class SimBase:
                                       f"{self._distance_text()}")
             return
         if self._servo and self._k >= self.servo_from:
-            if not self._tag_seen():
+            seen = self._tag_seen()
+            self._acquired = self._acquired or seen
+            if not seen and not self._acquired and self._k < len(self.trajectory) - 1:
+                pass  # not seen yet: approach along the path until it comes into view
+            elif not seen:
                 self._waited += dt
                 if self._waited >= self.tag_patience_s - 1e-9:
                     self._end(Motion.BLOCKED, "tag lost: no detection of the bed's AR tag for "
                                               f"{self._waited:.1f} s during the servo; "
                                               f"stopped {self._distance_text()}")
-                return  # hold still: never servo blind
+                return  # hold still: once the tag was seen, never servo blind
             self._waited = 0.0
         self._set_pose(self.trajectory[self._k])
         self._k += 1
