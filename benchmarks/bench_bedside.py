@@ -1,19 +1,20 @@
 """Wall time of one simulated bedside run once TOC's lookups exist (target <= 3 s).
 
     python benchmarks/bench_bedside.py [--json docs/benchmarks/bedside.json]
-        [--budget quick] [--seeds 3]
+        [--budget paper] [--seeds 3]
 
 Runs the Chapter 3 mannequin setups (feeding, arm hygiene, bathing the legs, the
 mannequin shifted -15 / 0 / +15 cm, the full system) in this process, one after
 the other, on one core (BLAS pinned to one thread, the process to one CPU when
 the OS allows), after one warm-up run that pays the imports and the planner's
 first start. Each run is the whole of ``taskcentric bedside run`` without writing
-its files: the simulated world, head registration, plan, base, bed, arm, the
-simulated user's part and the success check. Prints the median, 90th percentile
-and maximum wall time per run, per task, and the simulated seconds per wall
-second (the real-time factor). The lookups are built first if the cache lacks
-them (not timed). The machine's load average is recorded with the times, which a
-loaded machine inflates.
+its files but for loading the lookup: the online selection (the library selector
+over the lookup's stored configurations, as the command), the simulated world, head
+registration, plan, base, bed, arm, the simulated user's part and the success
+check. Prints the median, 90th percentile and maximum wall time per run, per task,
+and the simulated seconds per wall second (the real-time factor). The lookups are
+built first if the cache lacks them (not timed). The machine's load average is
+recorded with the times, which a loaded machine inflates.
 """
 
 from __future__ import annotations
@@ -40,18 +41,29 @@ TARGET_S = 3.0
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--budget", choices=("quick", "paper"), default="quick",
-                    help="the lookups' budget (default quick: built in about a minute)")
+    ap.add_argument("--budget", choices=("quick", "paper"), default="paper",
+                    help="the lookups' budget (default paper, as `bedside run`; built on "
+                         "first use, not timed)")
     ap.add_argument("--seeds", type=int, default=3, help="seeds per (task, shift)")
     ap.add_argument("--json", default="docs/benchmarks/bedside.json")
     a = ap.parse_args(argv)
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    from taskcentric.bedside.lookups import selector
+    from taskcentric.bedside.estimation import known_model
+    from taskcentric.bedside.lookups import LibrarySelector, build_lookup
     from taskcentric.bedside.run import RunSpec, run_setup
+    from taskcentric.models.human import load_person
 
-    selects = {t: selector(t, "bed", "mannequin", budget=a.budget, progress=True) for t in TASKS}
-    run_setup(RunSpec(task="feeding", person="mannequin"), selects["feeding"])  # warm-up
+    model = known_model(load_person("mannequin"))
+    # the lookups are loaded once (built first if missing; not timed: loading one takes
+    # about 1.2 s, its checks included); the online selection is made per run
+    lookups = {t: build_lookup(t, "bed", "mannequin", budget=a.budget, progress=True)
+               for t in TASKS}
+
+    def select(task: str):
+        return LibrarySelector(lookups[task], task, "bed", model)
+
+    run_setup(RunSpec(task="feeding", person="mannequin"), select("feeding"))  # warm-up
     load0 = os.getloadavg()
     rows = []
     for task in TASKS:
@@ -60,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
                 t0 = time.perf_counter()
                 cpu0 = time.process_time()
                 rec = run_setup(RunSpec(task=task, person="mannequin", shift_y=shift, seed=seed),
-                                selects[task]).record
+                                select(task)).record
                 rows.append({"task": task, "shift_y": shift, "seed": seed,
                              "wall_s": time.perf_counter() - t0,
                              "cpu_s": time.process_time() - cpu0,

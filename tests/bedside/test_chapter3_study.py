@@ -151,9 +151,8 @@ def test_tiny_study_writes_every_table_with_its_columns(tiny):
                for r in rand)
     home = read(out / "home.csv")
     assert len(home) == 1 and float(home[0]["sim_seconds"]) > 60  # the user's part included
-    # the home room's head is free to turn: checked beside the run's head-straight check
-    assert isinstance(res.tables["home"][0]["success_head_free"], bool)
-    assert "the head free to turn" in (out / "report.md").read_text()
+    # the home room's head is free to turn: the run's check takes any of its head angles
+    assert "one of the room's head angles" in (out / "report.md").read_text()
     faults = read(out / "faults.csv")
     assert faults[0]["fault"] == "run_stop" and faults[0]["safety_violations"] == "0"
     head = read(out / "head_estimation.csv")

@@ -260,13 +260,32 @@ def test_tag_lost_mid_servo_stops_and_says_so():
     assert d > 0.05  # it stopped short, where it lost the tag
 
 
-def test_no_detection_holds_the_servo():
+def test_a_tag_never_seen_never_ends_the_servo_at_the_goal():
     w, base = make(tag=True)
     base.tag_detector.hidden = True
     base.drive_to(TOC_BATHING)
+    last = base.trajectory[-1].copy()
     run(w, base)
     assert base.state.motion == Motion.BLOCKED and "tag lost" in base.state.message
     assert base.tag_detector.calls >= int(base.tag_patience_s / DT)
+    # it approached, but held before the servo's last pose
+    assert 0 < math.hypot(*(np.array(base.state.pose[:2]) - last[:2])) < 0.05
+
+
+def test_the_servo_approaches_until_the_tag_comes_into_view():
+    # from the foot of the bed a raised head rest hides the tag until ~0.15 m before
+    # the goal: the servo approaches, then servoes once it sees the tag
+    w, base = make(tag=True)
+    base.tag_detector.hidden = True
+    base.drive_to(TOC_BATHING)
+    while base.phase != "servo":
+        w.step()
+    for _ in range(SERVO_DISTANCE_TICKS // 2):  # well beyond the 1 s patience
+        w.step()
+    assert base.state.motion == Motion.MOVING
+    base.tag_detector.hidden = False
+    run(w, base)
+    assert base.state.motion == Motion.REACHED
 
 
 def test_timeout():

@@ -401,59 +401,7 @@ def run_job(job: dict[str, Any],
                                 lk["budget"])
     result = run_setup(RunSpec(**job["spec"]), select)
     keep = {k: v for k, v in job.items() if k not in ("spec", "lookup")}
-    if job["kind"] == "home":
-        keep["success_head_free"] = success_with_free_parameters(result)
     return {**keep, "record": result.record, "seconds": time.perf_counter() - t0}
-
-
-def success_with_free_parameters(result) -> bool | None:
-    """Whether every goal is reachable from the configurations reached for *some* value
-    of the room's free parameters (the home room's neck rotation: the person turns the
-    head, as TOC scores it and as Henry did, §3.6.2), rather than with the head straight
-    as the run's own check. None when the room has no free parameter or nothing was
-    reached."""
-    import itertools
-
-    from taskcentric.bedside.run import evaluate_success
-    from taskcentric.tasks import load_task
-
-    rec, world = result.record, result.world
-    free = [p for p in world.scene.parameters.values() if p.role == "free" and p.values]
-    if not free or not rec["achieved"] or not world.truth.present:
-        return None
-    task = load_task(rec["task"])
-
-    def put(name: str, value: float) -> None:
-        # the person's values live in the world's truth, which the scene follows
-        field = name.removeprefix("person/")
-        if name.startswith("person/") and hasattr(world.truth, field):
-            setattr(world.truth, field, float(value))
-            world.set("base_x", world.get("base_x"))  # mark the scene for a sync
-        else:
-            world.set(name, value)
-
-    def get(name: str) -> float:
-        field = name.removeprefix("person/")
-        if name.startswith("person/") and hasattr(world.truth, field):
-            return float(getattr(world.truth, field))
-        return world.get(name)
-
-    saved = {p.name: get(p.name) for p in free}
-    reached = np.zeros(task.n_goals, dtype=bool)
-    posture = True
-    for combo in itertools.product(*(p.values for p in free)):
-        for p, v in zip(free, combo):
-            put(p.name, v)
-        r, ok = evaluate_success(world, task, rec["achieved"], result.system.arm_side)
-        reached |= r
-        posture &= ok
-    for name, v in saved.items():
-        put(name, v)
-    world.sync()
-    return bool(reached.all() and posture and rec["outcome"] != "safe_stop")
-
-
-# ---------------------------------------------------------------------------- running
 
 
 @dataclass
@@ -678,7 +626,6 @@ def study_tables(results: Mapping[str, Mapping[str, Any]], size: StudySize
                 continue
             rec = r["record"]
             tables["home"].append({"task": task, "trial": i, "success": bool(rec["success"]),
-                                   "success_head_free": r.get("success_head_free"),
                                    "sim_seconds": rec["sim_seconds"],
                                    "wall_seconds": rec["wall_seconds"], "states": rec["states"],
                                    "outcome": rec["outcome"], "message": rec["message"]})
@@ -1247,26 +1194,23 @@ def _report_home(rows: list[dict[str, Any]], size: StudySize,
              "itself " + ", ".join(f"{t.replace('_', ' ')} {s:.0f} s" for t, s in
                                    TASK_SECONDS.items())
              + " +-20 % (assumed; the dissertation gives only the mean trial time).", "",
-             "| task | ours (95 % Wilson CI) | ours, the head free to turn | dissertation | "
-             "mean simulated time per trial | mean wall time |", "|---|---|---|---|---|---|"]
+             "| task | ours (95 % Wilson CI) | dissertation | "
+             "mean simulated time per trial | mean wall time |", "|---|---|---|---|---|"]
     for task in size.home_tasks:
         mine = [r for r in rows if r["task"] == task]
         if not mine:
             continue
         k = sum(r["success"] for r in mine)
-        free = [r["success_head_free"] for r in mine if r.get("success_head_free") is not None]
         dk, dn = DISSERTATION_3_3[task]
-        lines.append(f"| {TASK_TITLES[task]} | {_pct(k, len(mine))} | "
-                     f"{_pct(sum(free), len(free)) if free else '-'} | {100 * dk / dn:.0f} % "
+        lines.append(f"| {TASK_TITLES[task]} | {_pct(k, len(mine))} | {100 * dk / dn:.0f} % "
                      f"({dk}/{dn}) | {_mmss(float(np.mean([r['sim_seconds'] for r in mine])))}"
                      f" | {np.mean([r['wall_seconds'] for r in mine]):.1f} s |")
     mean = float(np.mean([r["sim_seconds"] for r in rows]))
-    lines += ["", "*Ours* is the run's own check (every goal reachable with the head "
-              "straight, run.py); *the head free to turn* asks whether every goal is "
-              "reachable from the configuration reached for some head rotation of the room's "
-              "free `person/neck_rotation` (-60 to 60 deg), which is how TOC scores the home "
-              "room and how Henry worked (\"Henry would move the towel ... and then wipe his "
-              "face on the towel\", §3.6.2).", "",
+    lines += ["", "Success is the run's check (run.py): every goal reachable from the "
+              "configuration reached, a goal counting as reached at one of the room's head "
+              "angles (its free `person/neck_rotation`, -60 to 60 deg), as the original "
+              "scored Henry's head tasks and as Henry worked (\"Henry would move the towel "
+              "... and then wipe his face on the towel\", §3.6.2).", "",
               f"Mean trial: {_mmss(mean)} of simulated time over {len(rows)} trials "
               f"(dissertation: 3 min 33 s, with a real user)."]
     fails = [r for r in rows if not r["success"]]
@@ -1338,13 +1282,6 @@ def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str)
         mean = float(np.mean([r["sim_seconds"] for r in home]))
         lines.append(f"- Home study: {k}/{len(home)} trials against 15/15; {_mmss(mean)} per "
                      "trial against 3 min 33 s.")
-        free = [r["success_head_free"] for r in home if r.get("success_head_free") is not None]
-        if free and sum(free) > k:
-            lines.append(f"- Home study with the head free to turn: {sum(free)}/{len(free)}. The "
-                         "run's success check holds the head straight, while TOC chose the "
-                         "home configurations for goals reached with the head turned (the "
-                         "room's free neck rotation); that check, not the setup, fails "
-                         f"{sum(free) - k} of the trials.")
     collided = [r for r in tables["table_3_2"] if "is in collision" in r["message"]]
     if collided:
         lines.append(f"- {len(collided)} run(s) of Table 3.2 stopped safely because TOC's base "
@@ -1377,17 +1314,30 @@ def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str)
               "(the mannequin: 1.75 m, 48 kg), the bed and wall are boxes fitted to the "
               "original's dimensions; the tasks' goals are the original's score files' "
               "(feeding: 3 goals along the spoon's line instead of 1 tube).",
-              "- **The lookups.** The dissertation's TOC ran CMA-ES with population 3000 and "
-              "10 iterations per sample, offline; ours run TOC's quick search (population "
-              "24, <= 3000 evaluations) per sample, and at the paper budget choose among "
-              "TOC's candidates for success under the room's error model (toc_robust); "
-              "with 9 samples the 1-NN lookup answers within 7.5 cm of a person's estimated "
-              "position (the mannequin study's shifts are on the grid's nodes).",
+              "- **The lookups and the online step.** The dissertation's TOC ran CMA-ES "
+              "with population 3000 and 10 iterations per sample, offline; ours run TOC's "
+              "quick search (population 24, <= 3000 evaluations) per sample, and at the "
+              "paper budget choose among TOC's candidates for success under the room's "
+              "error model (toc_robust). Online, the dissertation took the nearest "
+              "sample's configurations (1-NN); ours choose, among every configuration the "
+              "9 samples stored, the set (one or two) that reaches every goal for the "
+              "person as the system knows them (the body model of their stature and mass "
+              "at the estimated position, and that position moved 2.5 cm along and across: "
+              "lookups.LibrarySelector). The samples lie 15 cm apart and were optimized for "
+              "the mannequin's body; the randomized people are 1.70-1.80 m and 48-80 kg.",
+              "- **Without bed movement** our fixed-bed lookups reach arm hygiene and "
+              "bathing the legs from a flat, lowest bed at every shift (TOC's own reach 1.00 "
+              "on all their samples, table above), where the dissertation's robot left 1-3 "
+              "of arm hygiene's 6 goals unreached; with feeding failing by construction "
+              "(head rest 0 deg < 55 deg), our no-bed-movement count is then 6/9 against "
+              "3/9, and ties no-position-estimation's 6/9.",
               "- **Head estimation.** Our simulated mat has no real mattress creep, blankets "
-              "or sensor drift; the dissertation's centre-of-pressure estimator is within "
-              "about a centimetre of its real 5.00 cm on our people, and ours, which fits "
-              "the body model, is far better than either: simulated images agree with the "
-              "model that made them more than real ones would.",
+              "or sensor drift. The image does vary what the body fit does not model "
+              "(limb angles, shifts, a head turn, where each person's skull rests: "
+              "pressure.skull_contact_offset and PoseVariation.head_contact_sigma); the "
+              "dissertation's centre-of-pressure estimator is within about 2 cm of its "
+              "real 5.00 cm on our people, and ours still far better: simulated images "
+              "agree with the model that fits them more than real ones would.",
               "- **The home study's user is simulated.** The simulated user always does the "
               "task when the arm is handed over, so Table 3.3's success here measures the "
               "autonomous setup (the configurations reached let every goal be reached "
