@@ -701,6 +701,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     bedside_cli.add_parser(sub)
 
+    from taskcentric.dressing import cli as dressing_cli
+
+    dressing_cli.add_parser(sub)
+
     rep = sub.add_parser("reproduce", help="reproduce a study of the dissertation")
     rsub2 = rep.add_subparsers(dest="reproduce_command", required=True, parser_class=_Parser)
     c2 = rsub2.add_parser("chapter2", help="TOC vs IK solver vs capability maps, Monte Carlo")
