@@ -23,7 +23,7 @@ SEED_HELP = "seed of the sensors' noise and the simulated user [0, 2**32-1]"
 
 
 def add_parser(subparsers: Any) -> None:
-    """Add ``bedside`` with ``run`` to the main command's subparsers."""
+    """Add ``bedside`` with ``run`` and ``serve`` to the main command's subparsers."""
     from taskcentric.bedside.planning import MENU_TASKS
     from taskcentric.bedside.run import FAULTS
     from taskcentric.bedside.system import CONDITIONS
@@ -59,6 +59,9 @@ def add_parser(subparsers: Any) -> None:
     r.add_argument("--json", action="store_true", help="print result.json")
     r.add_argument("--out", required=True, type=ca.path_arg, help="directory for the run")
     r.set_defaults(func=cmd_run)
+    from taskcentric.bedside.web.cli import add_serve_parser  # the page: bedside/web/
+
+    add_serve_parser(sub)
 
 
 def cmd_run(args: argparse.Namespace) -> int:

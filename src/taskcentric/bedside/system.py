@@ -214,8 +214,12 @@ class BedsideSystem:
         elif dev == "base":
             r.base.velocity(float(d.get("vx", 0)), float(d.get("vy", 0)), float(d.get("wz", 0)))
         elif dev == "arm":
-            r.arms[str(d.get("side", self.arm_side))].step(
-                tuple(d.get("translation", (0, 0, 0))), tuple(d.get("rotation", (0, 0, 0))))
+            arm = r.arms[str(d.get("side", self.arm_side))]
+            if "q" in d:  # a posture (the web page's Ready posture)
+                arm.move_joints(tuple(float(v) for v in d["q"]))
+            else:
+                arm.step(tuple(d.get("translation", (0, 0, 0))),
+                         tuple(d.get("rotation", (0, 0, 0))))
         elif dev == "torso":
             r.torso.command(float(d["height"]))
         elif dev == "bed":

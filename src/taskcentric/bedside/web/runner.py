@@ -1,0 +1,553 @@
+"""The simulated bedside in real time: one world, one system, stepped at wall speed.
+
+:class:`BedsideRunner` builds the simulated room (as ``bedside run`` does: the
+bed lowest and flat, the robot about 1 m from its side, facing it and looking
+at the tag), the devices and the :class:`~taskcentric.bedside.system.BedsideSystem`,
+and runs two threads:
+
+* the **control loop**: every ``DT / speed`` seconds of wall time (``DT`` =
+  0.1 s of simulated time) the manual controls tick, the system steps, then
+  the world. A command from the page runs the next cycle at once instead of
+  at its scheduled time, and the schedule is kept (that slot is then skipped):
+  the effect of a command shows within milliseconds while simulated time
+  never runs more than one cycle ahead of the wall clock;
+* the **camera**: the head camera at ``camera_fps``: the scene's state is copied
+  under the lock and drawn, JPEG-encoded, by a child process
+  (:mod:`~taskcentric.bedside.web.camera`), then handed to the server.
+
+Everything the system and the devices do happens under one lock, in the
+control thread; the server only queues commands (:meth:`submit`). RUN-STOP
+(:meth:`run_stop`) takes the lock itself and stops every device at once.
+
+TOC's lookup for a task is built the first time the task is started (a few
+seconds to minutes, by the budget; cached after that), in a thread of its
+own, with its progress in the state; the task starts when it is ready.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import math
+import queue
+import threading
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from taskcentric.bedside.web.protocol import TASK_NAMES
+from taskcentric.bedside.web.teleop import Teleop, TeleopRefused
+
+SelectFactory = Callable[[str, Callable[[int, int, str], None]], Callable]
+
+
+@dataclass
+class Command:
+    """A validated page message for the control thread, and its answer."""
+
+    message: Any
+    future: cf.Future = field(default_factory=cf.Future)
+
+
+class SimCamera:
+    """The head camera of a simulated world, for the page: drawn in a child process
+    (:class:`~.camera.CameraProcess`) from the world's state copied under the lock."""
+
+    def __init__(self, world, lock, width: int = 480, height: int = 360):
+        self.world = world
+        self.lock = lock
+        self.width, self.height = width, height
+        self._proc = None
+        from taskcentric.bedside.sim.head import CAMERA
+
+        self.camera = CAMERA
+        self.fovy_deg = float(world.model.cam_fovy[world.model.camera(CAMERA).id])
+
+    def capture_jpeg(self) -> tuple[bytes, float, float]:
+        """``(JPEG, wall time [s since the epoch], simulated time [s])`` of one frame."""
+        from taskcentric.bedside.web.camera import CameraProcess
+
+        if self._proc is None:
+            self._proc = CameraProcess(self.world.model, self.camera, self.width, self.height)
+        with self.lock:
+            self.world.sync()
+            d = self.world.data
+            state = (d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy())
+            wall, sim = time.time(), self.world.time
+        return self._proc.draw(*state), wall, sim
+
+    def close(self) -> None:
+        if self._proc is not None:
+            self._proc.close()
+            self._proc = None
+
+    def ray(self, u: float, v: float) -> tuple[np.ndarray, np.ndarray]:
+        """The room-frame ray ``(origin (3,), direction (3,))`` through image point
+        ``(u, v)`` in [0, 1] (MuJoCo cameras look along their -z, y up). Call under
+        the lock."""
+        w = self.world
+        w.sync()
+        cid = w.model.camera(self.camera).id
+        f = 0.5 / math.tan(math.radians(self.fovy_deg) / 2)
+        aspect = self.width / self.height
+        d_cam = np.array([(u - 0.5) * aspect, -(v - 0.5), -f])
+        R = w.data.cam_xmat[cid].reshape(3, 3)
+        d = R @ d_cam
+        return w.data.cam_xpos[cid].copy(), d / np.linalg.norm(d)
+
+
+def default_select_factory(room: str, person: str, *, budget: str, workers: int,
+                           seed: int) -> SelectFactory:
+    """Selectors from TOC's cached lookups (built on first use; see ``lookups``)."""
+
+    def factory(task: str, progress: Callable[[int, int, str], None]):
+        from taskcentric.bedside.lookups import SAMPLES, selector
+
+        total = SAMPLES[budget]
+        return selector(task, room, person, budget=budget, workers=workers, seed=seed,
+                        progress=lambda done, note="": progress(done, total, str(note)))
+
+    return factory
+
+
+class BedsideRunner:
+    """The simulated bedside, its system and its manual controls, in real time.
+
+    Args:
+        room: a room with the robotic bed (name or file).
+        person: a built-in person or a person file.
+        select_factory: ``(task, progress) -> select`` for TOC's lookup of a task;
+            the default builds (or loads) the cached lookup of ``budget``.
+        budget: the lookup budget (``quick`` or ``paper``) of the default factory.
+        speed: simulated seconds per wall second (1: real time; tests go faster).
+        camera_fps: frames per second of wall time (0: no camera).
+        camera_size: ``(width, height)`` [px].
+        on_state, on_frame, on_pressure: called from the runner's threads with a JSON
+            text (every cycle), a camera frame (``bytes`` as
+            :func:`~.protocol.pack_frame`) and a JSON text (once a second).
+    """
+
+    def __init__(self, room: str = "bed", person: str = "mannequin", *,
+                 select_factory: SelectFactory | None = None, budget: str = "quick",
+                 workers: int = 1, seed: int = 0, speed: float = 1.0,
+                 camera_fps: float = 10.0, camera_size: tuple[int, int] = (480, 360),
+                 on_state: Callable[[str], None] | None = None,
+                 on_frame: Callable[[bytes], None] | None = None,
+                 on_pressure: Callable[[str], None] | None = None) -> None:
+        from taskcentric.bedside.sim.world import DT
+
+        self.room, self.person = room, person
+        self.speed = float(speed)
+        self.period = DT / self.speed
+        self.dt = DT
+        self.camera_fps = float(camera_fps)
+        self.on_state = on_state or (lambda s: None)
+        self.on_frame = on_frame or (lambda b: None)
+        self.on_pressure = on_pressure or (lambda s: None)
+        self.select_factory = select_factory or default_select_factory(
+            room, person, budget=budget, workers=workers, seed=seed)
+        self.lock = threading.RLock()
+        self._queue: queue.SimpleQueue[Command] = queue.SimpleQueue()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._selectors: dict[str, Callable] = {}
+        self.lookup: dict[str, Any] = {"task": None, "state": "none"}
+        self._pending_start: str | None = None
+        self.cycles = 0
+        self.cycle_ms: list[float] = []
+        self.frames = 0
+        self.seq = 0
+        self.connection_note = ""
+        self._run_stop_request: str | None = None
+        self.build(seed)
+        self.camera = SimCamera(self.world, self.lock, *camera_size)
+        self.teleop = Teleop(self.system, camera_ray=self.camera.ray,
+                             fovy_deg=self.camera.fovy_deg,
+                             aspect=camera_size[0] / camera_size[1], clock=time.monotonic)
+
+    # ------------------------------------------------------------------ building
+    def build(self, seed: int) -> None:
+        """The world, the devices and the system (as ``run_setup`` builds them)."""
+        from taskcentric.bedside.estimation import default_estimator
+        from taskcentric.bedside.run import _bed_frame_head, _start_pose, build_devices
+        from taskcentric.bedside.sim.head import tag_world_pose
+        from taskcentric.bedside.sim.world import SimWorld, Truth
+        from taskcentric.bedside.system import BedsideSystem
+        from taskcentric.models.human import load_person
+        from taskcentric.models.scene import Scene
+
+        world = SimWorld(self.room, self.person, truth=Truth(), seed=seed)
+        room = world.scene.room
+        start_head = 0.0 if self.room != "bedroom_home" else math.radians(45.0)
+        world.set("bed/height", 0.0)
+        world.set("bed/head_rest", start_head)
+        belief = Scene(room, self.person, world.robot, variant="exact")
+
+        def frame_world(frame: str, values: Mapping[str, float]) -> np.ndarray:
+            clipped = {k: min(max(float(v), belief.parameters[k].bounds[0]),
+                              belief.parameters[k].bounds[1])
+                       for k, v in values.items() if k in belief.parameters
+                       and belief.parameters[k].role != "fixed"}
+            belief.configure(clipped)
+            return belief.world_T_frame(frame)
+
+        belief.configure({"bed/height": 0.0, "bed/head_rest": start_head})
+        nominal = _bed_frame_head(belief)
+
+        def head_to_offsets(est: tuple[float, float]) -> dict[str, float]:
+            return {"person/offset_x": est[0] - nominal[0],
+                    "person/offset_y": est[1] - nominal[1]}
+
+        sx, sy, sth = _start_pose(world, -1.0)  # on the person's right, as most lookups
+        for k, v in (("base_x", sx), ("base_y", sy), ("base_theta", sth), ("torso", 0.05)):
+            world.set(k, v)
+        devices = build_devices(world)
+        world.sync()
+        devices.robot.head.look_at(tuple(tag_world_pose(world)[:3, 3]))
+        for _ in range(30):
+            world.step(self.dt)
+        world.time = 0.0
+        bed = room.object(room.support_object)
+        geometry = (bed.placement.x + bed.spec.base_x_min, bed.placement.x + bed.spec.base_x_max,
+                    bed.spec.base_width / 2)
+        self.world, self.devices = world, devices
+        self.system = BedsideSystem(
+            devices, lambda: world.time, task="feeding", select=self._select,
+            estimator=default_estimator(load_person(self.person)),
+            head_to_offsets=head_to_offsets, frame_world=frame_world, bed_geometry=geometry)
+
+    def _select(self, offsets: Mapping[str, float]):
+        return self._selectors[self.system.task_name](offsets)
+
+    # ------------------------------------------------------------------ threads
+    def start(self) -> None:
+        """Start the control loop and the camera (and import the planner meanwhile)."""
+        threading.Thread(target=self._warm_planner, name="planner-import", daemon=True).start()
+        t = threading.Thread(target=self._control_loop, name="bedside-control", daemon=True)
+        self._threads.append(t)
+        t.start()
+        if self.camera_fps > 0:
+            c = threading.Thread(target=self._camera_loop, name="bedside-camera", daemon=True)
+            self._threads.append(c)
+            c.start()
+
+    def stop(self) -> None:
+        """Stop every motion and the threads (the server's shutdown)."""
+        with self.lock:
+            self.system.command("run_stop", source="server stopping")
+        self._stop.set()
+        self._wake.set()
+        for t in self._threads:
+            t.join(timeout=5.0)
+
+    def submit(self, message: Any) -> cf.Future:
+        """Queue a validated page message for the control thread; the future gives the
+        answer (``None``, or raises :class:`TeleopRefused` with why)."""
+        cmd = Command(message)
+        self._queue.put(cmd)
+        self._wake.set()
+        return cmd.future
+
+    def run_stop(self, source: str = "page") -> None:
+        """RUN-STOP now: every device stops before this returns; latched until reset.
+
+        A control cycle in progress (a plan being made can take a while) sees the
+        request before its devices tick: nothing moves after the press."""
+        self._run_stop_request = source
+        with self.lock:
+            self.teleop.motion = None
+            self.system.command("run_stop", source=source)
+            self._run_stop_request = None
+            self._publish_state()
+
+    def connection_lost(self, why: str) -> None:
+        """The controlling page went away or silent: stop every motion. If anything was
+        moving or the task was running, RUN-STOP latches (nothing resumes by itself)."""
+        with self.lock:
+            was_moving = self.teleop.motion is not None or self._anything_moving()
+            self.teleop.stop_motion()
+            if was_moving or self.system.status in ("running", "waiting"):
+                self.system.command("run_stop", source=f"connection lost ({why})")
+            self.connection_note = why
+
+    @staticmethod
+    def _warm_planner() -> None:
+        """Import Unified Planning and read the domain in the background: the first plan
+        of a process would otherwise pay for them (seconds) inside a control cycle.
+        Imports only (thread-safe); the control thread plans."""
+        import importlib
+
+        try:
+            for name in ("unified_planning.shortcuts", "unified_planning.io",
+                         "unified_planning.engines", "unified_planning.plans",
+                         "up_fast_downward"):
+                importlib.import_module(name)
+            from taskcentric.bedside.planning import default_domain
+
+            default_domain()
+        except Exception:  # noqa: BLE001 - the real Start reports planning problems
+            pass
+
+    def _control_loop(self) -> None:
+        next_due = time.monotonic() + self.period
+        pulled = False  # the next scheduled cycle already ran early for a command
+        while not self._stop.is_set():
+            self._wake.wait(max(0.0, next_due - time.monotonic()))
+            self._wake.clear()
+            if self._stop.is_set():
+                break
+            handled = self._handle_commands()
+            now = time.monotonic()
+            if now >= next_due:
+                if not pulled:
+                    self._cycle()
+                pulled = False
+                next_due += self.period
+                if next_due < now:  # behind (a long plan): no burst of cycles to catch up
+                    next_due = now + self.period
+            elif handled and not pulled:
+                self._cycle()
+                pulled = True
+
+    def _handle_commands(self) -> bool:
+        moved = False
+        while True:
+            try:
+                cmd = self._queue.get_nowait()
+            except queue.Empty:
+                return moved
+            with self.lock:
+                try:
+                    moved |= bool(self._apply(cmd.message))
+                    cmd.future.set_result(None)
+                except TeleopRefused as e:
+                    cmd.future.set_exception(e)
+                except Exception as e:  # noqa: BLE001 - reported to the page, loop goes on
+                    self.system.trace.log("message", text=f"web command failed: {e!r}")
+                    cmd.future.set_exception(TeleopRefused(f"the command failed: {e}"))
+
+    def _apply(self, m: Any) -> bool:
+        """Act on one message (under the lock); True if it commands a motion."""
+        s, t = self.system, self.teleop
+        kind = m.type
+        if kind == "step":
+            t.step(m.control, m.size)
+        elif kind == "hold":
+            t.hold(m.control, m.size)
+        elif kind == "release":
+            t.release()
+        elif kind == "look_at":
+            t.look_at(m.u, m.v)
+        elif kind == "drive_toward":
+            t.drive_toward(m.u, m.v, m.size)
+        elif kind == "start":
+            if s.latched:
+                raise TeleopRefused("RUN-STOP is latched: press Reset RUN-STOP first")
+            self._start_task(TASK_NAMES[m.task])
+        elif kind == "undo":
+            t.stop_motion()
+            self._pending_start = None
+            s.command("undo")
+        elif kind == "done":
+            s.command("done")
+        elif kind == "confirm":
+            if not s._pending_question:
+                raise TeleopRefused("the system is not asking anything now")
+            s.command("confirm", yes=bool(m.yes))
+        elif kind == "reset":
+            s.command("reset")
+        else:
+            raise TeleopRefused(f"{kind} is not a command")
+        return True
+
+    def _start_task(self, task: str) -> None:
+        if task in self._selectors:
+            self.system.command("start", task=task)
+            return
+        if self.lookup.get("state") == "building":
+            raise TeleopRefused(f"the lookup for {self.lookup['task']} is still being built")
+        self._pending_start = task
+        self.lookup = {"task": task, "state": "building", "done": 0, "total": None,
+                       "message": "building TOC's lookup for this task (once; cached)"}
+
+        def progress(done: int, total: int, note: str) -> None:
+            self.lookup = {**self.lookup, "done": done, "total": total, "note": note}
+
+        def build() -> None:
+            try:
+                sel = self.select_factory(task, progress)
+            except Exception as e:  # noqa: BLE001 - shown on the page
+                self.lookup = {"task": task, "state": "failed", "message": str(e)}
+                return
+            with self.lock:
+                self._selectors[task] = sel
+                self.lookup = {"task": task, "state": "ready", "message": "lookup ready"}
+                if self._pending_start == task and not self.system.latched:
+                    self.system.command("start", task=task)
+                self._pending_start = None
+            self._wake.set()
+
+        threading.Thread(target=build, name=f"lookup-{task}", daemon=True).start()
+
+    def _anything_moving(self) -> bool:
+        from taskcentric.bedside.devices import Motion
+
+        r = self.system.robot
+        states = [self.devices.bed.state, r.base.state, r.torso.state, r.head.state,
+                  *(a.state for a in r.arms.values())]
+        return any(st.motion == Motion.MOVING for st in states)
+
+    def _cycle(self) -> None:
+        t0 = time.perf_counter()
+        with self.lock:
+            try:
+                self.teleop.tick()
+                self.system.step(self.dt)
+                self.teleop.after_system_step()
+                if self._run_stop_request is not None:  # pressed during this cycle
+                    self.system.command("run_stop", source=self._run_stop_request)
+                self.world.step(self.dt)
+            except Exception as e:  # noqa: BLE001 - a bug must stop the robot, not the loop
+                self.system.trace.log("message", text=f"internal error in the control "
+                                      f"cycle: {e!r}; RUN-STOP latched")
+                self.teleop.motion = None
+                self.system.command("run_stop", source=f"internal error: {e!r}")
+                self.connection_note = f"internal error: {e}"
+            self.cycles += 1
+            self._publish_state()
+            if self.cycles % max(1, round(1.0 / self.period)) == 0:
+                self._publish_pressure()
+        self.cycle_ms.append(1e3 * (time.perf_counter() - t0))
+        if len(self.cycle_ms) > 600:
+            del self.cycle_ms[:300]
+
+    # ------------------------------------------------------------------ the stream
+    def state(self) -> dict[str, Any]:
+        """The page's state: the system's snapshot, the devices and the manual controls
+        (call under the lock)."""
+        s = self.system
+        snap = s.snapshot()
+        r = s.robot
+        base = r.base.state
+        th = base.pose[2]
+        arms = {}
+        for side, arm in r.arms.items():
+            st = arm.state
+            p = np.asarray(st.world_T_tool)[:3, 3]
+            d = p[:2] - np.array(base.pose[:2])
+            local = (math.cos(th) * d[0] + math.sin(th) * d[1],
+                     -math.sin(th) * d[0] + math.cos(th) * d[1], float(p[2]))
+            arms[side] = {"position": [float(v) for v in p], "in_base": list(local),
+                          "motion": st.motion.value, "message": st.message}
+        head = r.head.state
+        torso = r.torso.state
+        cur = s.current
+        self.seq += 1
+        return {
+            "type": "state", "seq": self.seq, "wall_s": time.time(), **snap,
+            "states": [dict(x) for x in s.states[-12:]],
+            "arm_side": s.arm_side,
+            "step_elapsed_s": None if cur is None else cur.elapsed,
+            "devices": {
+                "arms": arms,
+                "head": {"pan": head.position[0], "tilt": head.position[1],
+                         "motion": head.motion.value},
+                "torso": {"height": torso.position[0], "motion": torso.motion.value},
+                "base": {"pose": list(base.pose), "motion": base.motion.value,
+                         "message": base.message},
+            },
+            "teleop": self.teleop.status(),
+            "lookup": dict(self.lookup),
+            "speed": self.speed,
+            "connection_note": self.connection_note,
+        }
+
+    def _publish_state(self) -> None:
+        self.on_state(_dumps(self.state()))
+
+    def pressure(self) -> dict[str, Any] | None:
+        """The mat's image (rows from the head end, columns from the person's right) and
+        the estimated head on it, in taxel units (call under the lock)."""
+        img = self.devices.mat.read()
+        if img is None:
+            return {"type": "pressure", "taxels": None, "occupied": None}
+        taxels = np.asarray(img.taxels, dtype=float)
+        head = None
+        he = self.system.head_estimate
+        if he is not None:
+            from taskcentric.bedside.pressure import geometry_of
+
+            g = geometry_of(img)
+            est = getattr(self.system.estimator, "estimate", lambda: None)()
+            if est is not None and hasattr(est, "u"):
+                u, v = float(est.u), float(est.v)
+            else:
+                uu, vv, _ = g.bed_to_uv(np.array([[he[0], he[1], 0.0]]))
+                u, v = float(np.ravel(uu)[0]), float(np.ravel(vv)[0])
+            head = {"row": u / g.pitch, "col": v / g.pitch + g.cols / 2}
+        return {"type": "pressure", "rows": taxels.shape[0], "cols": taxels.shape[1],
+                "max": float(taxels.max()), "taxels": np.round(taxels, 1).ravel().tolist(),
+                "head": head, "occupied": self.devices.mat.occupied()}
+
+    def _publish_pressure(self) -> None:
+        self.on_pressure(_dumps(self.pressure()))
+
+    def _camera_loop(self) -> None:
+        from taskcentric.bedside.web.protocol import pack_frame
+
+        period = 1.0 / self.camera_fps
+        next_t = time.monotonic()
+        try:
+            while not self._stop.is_set():
+                try:
+                    jpeg, wall, sim = self.camera.capture_jpeg()
+                except (RuntimeError, OSError) as e:  # the page says no pictures come
+                    if not self._stop.is_set():
+                        with self.lock:
+                            self.system.trace.log("message", text=f"camera stopped: {e}")
+                        self.connection_note = f"camera stopped: {e}"
+                    return
+                self.frames += 1
+                self.on_frame(pack_frame(jpeg, self.frames, wall, sim, self.camera.width,
+                                         self.camera.height))
+                next_t += period
+                delay = next_t - time.monotonic()
+                if delay < 0:
+                    next_t = time.monotonic()
+                self._stop.wait(max(0.0, delay))
+        finally:
+            self.camera.close()
+
+
+def _dumps(obj: Any) -> str:
+    """JSON for the page: NaN and infinities (which JSON lacks) become null."""
+    try:
+        return json.dumps(obj, default=_json_default, allow_nan=False)
+    except ValueError:
+        return json.dumps(_finite(obj), default=_json_default, allow_nan=False)
+
+
+def _finite(o: Any) -> Any:
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_finite(v) for v in o]
+    if isinstance(o, np.ndarray):
+        return _finite(o.tolist())
+    return o
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    return str(o)
