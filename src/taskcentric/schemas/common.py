@@ -172,8 +172,11 @@ class _Shown:
 def field_path(loc: Iterable[int | str]) -> str:
     """``('goals', 3, 'quaternion_xyzw')`` -> ``goals[3].quaternion_xyzw``."""
     out = ""
-    for part in loc:
-        if part == "[key]" or part in UNION_TAGS:  # pydantic's markers, not fields
+    for i, part in enumerate(loc):
+        # pydantic's markers, not fields: a union's tag follows the field or index that
+        # holds the union, never comes first (a participant's top-level `wheelchair`
+        # field is a field, though `wheelchair` also tags a room's object)
+        if part == "[key]" or (i > 0 and part in UNION_TAGS):
             continue
         if isinstance(part, int):
             out += f"[{part}]"
