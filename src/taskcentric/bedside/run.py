@@ -142,6 +142,61 @@ def _bed_frame_head(scene) -> tuple[float, float]:
     return (c * dx + s * dy, -s * dx + c * dy)
 
 
+def system_model(world: SimWorld, room_name: str, person: str
+                 ) -> tuple[Callable[[str, Mapping[str, float]], np.ndarray],
+                            Callable[[tuple[float, float]], dict[str, float]],
+                            tuple[float, float, float]]:
+    """Put the bed where a trial starts (lowest and flat, §3.5.2; the home room at its
+    head-rest default) and give what the system believes: ``frame_world(frame,
+    values)`` in its exact model of ``person`` (sensed values clipped into the model's
+    ranges), ``head_to_offsets(head)`` from a head position in the bed frame, and the
+    bed's footprint ``(x0, x1, half width)`` [m]."""
+    from taskcentric.models.scene import Scene
+
+    room = world.scene.room
+    start_head = 0.0 if room_name != "bedroom_home" else math.radians(45.0)
+    world.set("bed/height", 0.0)
+    world.set("bed/head_rest", start_head)
+    belief = Scene(room, person, world.robot, variant="exact")
+
+    def frame_world(frame: str, values: Mapping[str, float]) -> np.ndarray:
+        # sensed values carry noise (a height of -2 mm): clip them into the model's range
+        clipped = {k: min(max(float(v), belief.parameters[k].bounds[0]),
+                          belief.parameters[k].bounds[1])
+                   for k, v in values.items() if k in belief.parameters
+                   and belief.parameters[k].role != "fixed"}
+        belief.configure(clipped)
+        return belief.world_T_frame(frame)
+
+    # the nominal model (person centred) the system believes before it estimates
+    belief.configure({"bed/height": 0.0, "bed/head_rest": start_head})
+    nominal_head = _bed_frame_head(belief)
+
+    def head_to_offsets(est: tuple[float, float]) -> dict[str, float]:
+        return {"person/offset_x": est[0] - nominal_head[0],
+                "person/offset_y": est[1] - nominal_head[1]}
+
+    bed = room.object(room.support_object)
+    geometry = (bed.placement.x + bed.spec.base_x_min, bed.placement.x + bed.spec.base_x_max,
+                bed.spec.base_width / 2)
+    return frame_world, head_to_offsets, geometry
+
+
+def place_robot(world: SimWorld, side: float, dt: float = DT) -> Devices:
+    """The robot about 1 m from the bed on ``side`` (sign of y), facing it, its head on
+    the tag and settled (3 s); the devices, with the world's clock back at 0."""
+    sx, sy, sth = _start_pose(world, side)
+    for k, v in (("base_x", sx), ("base_y", sy), ("base_theta", sth), ("torso", 0.05)):
+        world.set(k, v)
+    devices = build_devices(world)
+    world.sync()
+    devices.robot.head.look_at(tuple(tag_world_pose(world)[:3, 3]))
+    for _ in range(30):  # settle the head on the tag before the trial starts
+        world.step(dt)
+    world.time = 0.0
+    return devices
+
+
 @dataclass
 class RunResult:
     """The record of one run (``result.json``) and what to draw it from: the world, the
@@ -172,45 +227,12 @@ def run_setup(
     truth = Truth(offset_x=spec.shift_x, offset_y=spec.shift_y)
     world = SimWorld(spec.room, spec.person, truth=truth, seed=spec.seed)
     world.faults = dict(spec.faults)
-    # the bed starts lowest and flat (§3.5.2); the home room at its head-rest default
-    room = world.scene.room
-    start_head = 0.0 if spec.room != "bedroom_home" else math.radians(45.0)
-    world.set("bed/height", 0.0)
-    world.set("bed/head_rest", start_head)
-    # the nominal model (person centred) the system believes before it estimates
-    from taskcentric.models.scene import Scene
-
-    belief = Scene(room, spec.person, world.robot, variant="exact")
-
-    def frame_world(frame: str, values: Mapping[str, float]) -> np.ndarray:
-        # sensed values carry noise (a height of -2 mm): clip them into the model's range
-        clipped = {k: min(max(float(v), belief.parameters[k].bounds[0]),
-                          belief.parameters[k].bounds[1])
-                   for k, v in values.items() if k in belief.parameters
-                   and belief.parameters[k].role != "fixed"}
-        belief.configure(clipped)
-        return belief.world_T_frame(frame)
-
-    belief.configure({"bed/height": 0.0, "bed/head_rest": start_head})
-    nominal_head = _bed_frame_head(belief)
-
-    def head_to_offsets(est: tuple[float, float]) -> dict[str, float]:
-        return {"person/offset_x": est[0] - nominal_head[0],
-                "person/offset_y": est[1] - nominal_head[1]}
-
+    frame_world, head_to_offsets, geometry = system_model(world, spec.room, spec.person)
     # the first configuration's side decides where the robot starts (§3.5.2)
     probe = select({"person/offset_x": 0.0, "person/offset_y": 0.0})
     side = math.copysign(1.0, probe.configs[0]["base"]["y"]) if probe.configs else -1.0
-    sx, sy, sth = _start_pose(world, side)
-    for k, v in (("base_x", sx), ("base_y", sy), ("base_theta", sth), ("torso", 0.05)):
-        world.set(k, v)
-    devices = build_devices(world)
-    world.sync()
+    devices = place_robot(world, side)
     head_true = _bed_frame_head(world.scene)
-    devices.robot.head.look_at(tuple(tag_world_pose(world)[:3, 3]))
-    for _ in range(30):  # settle the head on the tag before the trial starts
-        world.step(DT)
-    world.time = 0.0
 
     planner_calls = {"n": 0}
 
@@ -220,9 +242,6 @@ def run_setup(
             raise pl.PlanningError("the planner failed (simulated fault: planner_failure)")
         return pl.plan(state, task_name, model, *a, **kw)
 
-    bed = room.object(room.support_object)
-    geometry = (bed.placement.x + bed.spec.base_x_min, bed.placement.x + bed.spec.base_x_max,
-                bed.spec.base_width / 2)
     system = BedsideSystem(
         devices, lambda: world.time, task=spec.task, select=select,
         estimator=estimator or default_estimator(load_person(spec.person)),

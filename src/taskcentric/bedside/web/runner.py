@@ -173,47 +173,14 @@ class BedsideRunner:
     def build(self, seed: int) -> None:
         """The world, the devices and the system (as ``run_setup`` builds them)."""
         from taskcentric.bedside.estimation import default_estimator
-        from taskcentric.bedside.run import _bed_frame_head, _start_pose, build_devices
-        from taskcentric.bedside.sim.head import tag_world_pose
+        from taskcentric.bedside.run import place_robot, system_model
         from taskcentric.bedside.sim.world import SimWorld, Truth
         from taskcentric.bedside.system import BedsideSystem
         from taskcentric.models.human import load_person
-        from taskcentric.models.scene import Scene
 
         world = SimWorld(self.room, self.person, truth=Truth(), seed=seed)
-        room = world.scene.room
-        start_head = 0.0 if self.room != "bedroom_home" else math.radians(45.0)
-        world.set("bed/height", 0.0)
-        world.set("bed/head_rest", start_head)
-        belief = Scene(room, self.person, world.robot, variant="exact")
-
-        def frame_world(frame: str, values: Mapping[str, float]) -> np.ndarray:
-            clipped = {k: min(max(float(v), belief.parameters[k].bounds[0]),
-                              belief.parameters[k].bounds[1])
-                       for k, v in values.items() if k in belief.parameters
-                       and belief.parameters[k].role != "fixed"}
-            belief.configure(clipped)
-            return belief.world_T_frame(frame)
-
-        belief.configure({"bed/height": 0.0, "bed/head_rest": start_head})
-        nominal = _bed_frame_head(belief)
-
-        def head_to_offsets(est: tuple[float, float]) -> dict[str, float]:
-            return {"person/offset_x": est[0] - nominal[0],
-                    "person/offset_y": est[1] - nominal[1]}
-
-        sx, sy, sth = _start_pose(world, -1.0)  # on the person's right, as most lookups
-        for k, v in (("base_x", sx), ("base_y", sy), ("base_theta", sth), ("torso", 0.05)):
-            world.set(k, v)
-        devices = build_devices(world)
-        world.sync()
-        devices.robot.head.look_at(tuple(tag_world_pose(world)[:3, 3]))
-        for _ in range(30):
-            world.step(self.dt)
-        world.time = 0.0
-        bed = room.object(room.support_object)
-        geometry = (bed.placement.x + bed.spec.base_x_min, bed.placement.x + bed.spec.base_x_max,
-                    bed.spec.base_width / 2)
+        frame_world, head_to_offsets, geometry = system_model(world, self.room, self.person)
+        devices = place_robot(world, -1.0, self.dt)  # on the person's right, as most lookups
         self.world, self.devices = world, devices
         self.system = BedsideSystem(
             devices, lambda: world.time, task="feeding", select=self._select,
