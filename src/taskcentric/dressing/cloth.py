@@ -39,6 +39,7 @@ from taskcentric.dressing.outcome import (
     FORCE_STOP_N,
     SNAG_FORCE_N,
     RingPlacement,
+    Verdict,
     classify,
     dressed_length,
     ring_placement,
@@ -48,6 +49,7 @@ from taskcentric.models.human.body import SKIN_RGBA
 
 TOOL_RGBA = (0.1, 0.8, 0.2, 1.0)
 CLOTH_RGBA = (0.45, 0.6, 0.9, 1.0)
+CHAIR_RGBA = (0.3, 0.3, 0.33, 1.0)
 TOOL_THICKNESS = 0.015
 
 
@@ -120,6 +122,10 @@ class PullResult:
         stable: no NaN and no vertex flung away (an unstable pull is reported as
             ``caught`` with reason ``unstable``; studies should drop it, not learn from it).
         sim_seconds: simulated time [s]; ``wall_seconds`` its wall time; ``steps``.
+        forearm_outcome, forearm_reason: for a whole-arm pull, the outcome of its
+            forearm stage, judged when the tool passes the elbow waypoint as a forearm
+            pull's would be at its end ("" for other subtasks). One whole-arm simulation
+            so labels a pose for both policies (the feasibility study's unit).
     """
 
     outcome: str
@@ -138,6 +144,8 @@ class PullResult:
     sim_seconds: float
     wall_seconds: float
     steps: int
+    forearm_outcome: str = ""
+    forearm_reason: str = ""
     force_trace: list[tuple[float, float]] = field(default_factory=list, repr=False)
 
     def as_dict(self) -> dict:
@@ -192,8 +200,14 @@ def _held_vertices(mesh: SleeveMesh, p: ClothParams) -> NDArray[np.int64]:
 
 
 def build_scene(arm: ArmGeometry, trajectory: Trajectory, gown: GownSpec | None = None,
-                params: ClothParams | None = None) -> PullScene:
-    """The MuJoCo model of one pull of ``gown``'s sleeve along ``trajectory`` on ``arm``."""
+                params: ClothParams | None = None, participant=None) -> PullScene:
+    """The MuJoCo model of one pull of ``gown``'s sleeve along ``trajectory`` on ``arm``.
+
+    With ``participant`` the rest of the seated body (trunk, head, thighs, shins) and
+    the wheelchair (:mod:`taskcentric.dressing.body`) are in the scene too, as static
+    geoms the sleeve collides with; the force on the arm counts the arm only. Without
+    it the arm is alone (Fig. 4.4's isolated arm, as the original's PhysX study).
+    """
     gown = gown or GownSpec()
     p = params or ClothParams()
     spec = mujoco.MjSpec()
@@ -218,6 +232,8 @@ def build_scene(arm: ArmGeometry, trajectory: Trajectory, gown: GownSpec | None 
             size=[c.radius, 0.0, 0.0], rgba=list(SKIN_RGBA), friction=[p.friction, 0.005, 0.0001],
             contype=1, conaffinity=1, group=1,
         )  # fmt: skip
+    if participant is not None:
+        _add_body(spec, participant, p)
     pos0, quat0 = trajectory.at(np.array([0.0]))
     tool = spec.worldbody.add_body(name="tool", mocap=True, pos=pos0[0].tolist(),
                                    quat=quat0[0].tolist())
@@ -271,20 +287,49 @@ def build_scene(arm: ArmGeometry, trajectory: Trajectory, gown: GownSpec | None 
                      arm=arm, trajectory=trajectory, params=p)
 
 
-def tool_hits_arm(scene: PullScene, spacing: float = 0.01) -> bool:
-    """True when the tool's box touches an arm capsule anywhere on its path."""
+def _add_body(spec: mujoco.MjSpec, participant, p: ClothParams) -> None:
+    """The participant's body (less the arms) and wheelchair as static geoms."""
+    from taskcentric.dressing.body import body_capsules, wheelchair_parts
+
+    fr = [p.friction, 0.005, 0.0001]
+    for k, c in enumerate(body_capsules(participant)):
+        spec.worldbody.add_geom(name=f"body/{c.segment}_{k}", type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                                fromto=[*c.p0, *c.p1], size=[c.radius, 0.0, 0.0],
+                                rgba=list(SKIN_RGBA), friction=fr, contype=1, conaffinity=1,
+                                group=1)
+    boxes, wheels = wheelchair_parts(participant)
+    for b in boxes:
+        spec.worldbody.add_geom(name=f"chair/{b.name}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                pos=list(b.centre), size=list(b.half), rgba=list(CHAIR_RGBA),
+                                friction=fr, contype=1, conaffinity=1, group=1)
+    for w in wheels:
+        spec.worldbody.add_geom(name=f"chair/{w.name}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                                pos=list(w.centre), quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0],
+                                size=[w.radius, w.half_width, 0.0], rgba=list(CHAIR_RGBA),
+                                friction=fr, contype=1, conaffinity=1, group=1)
+
+
+def tool_first_hit(scene: PullScene, spacing: float = 0.01) -> float:
+    """The arc length [m] along the path where the tool's box first touches an arm
+    capsule (``inf`` when it never does)."""
     m = scene.model
     d = mujoco.MjData(m)
     pos, quat = scene.trajectory.sample(spacing)
+    L = scene.trajectory.length
     fromto = np.zeros(6)
-    for x, q in zip(pos, quat, strict=True):
+    for i, (x, q) in enumerate(zip(pos, quat, strict=True)):
         d.mocap_pos[scene.tool_mocap] = x
         d.mocap_quat[scene.tool_mocap] = q
         mujoco.mj_kinematics(m, d)
         for g in scene.arm_geoms:
             if mujoco.mj_geomDistance(m, d, scene.tool_geom, int(g), 0.01, fromto) < 0.0:
-                return True
-    return False
+                return L * i / max(1, len(pos) - 1)
+    return math.inf
+
+
+def tool_hits_arm(scene: PullScene, spacing: float = 0.01) -> bool:
+    """True when the tool's box touches an arm capsule anywhere on its path."""
+    return math.isfinite(tool_first_hit(scene, spacing))
 
 
 def arm_contact_force(model: mujoco.MjModel, data: mujoco.MjData, arm_geoms: NDArray[np.int64]
@@ -324,6 +369,19 @@ def rings_now(scene: PullScene, data: mujoco.MjData) -> list[NDArray[np.float64]
     return [x[scene.mesh.ring(j)] for j in range(scene.mesh.n_along)]
 
 
+def _judge(scene: PullScene, d: mujoco.MjData, target: float, peak: float, collision: bool,
+           stopped: bool, p: ClothParams) -> Verdict:
+    """The outcome if the pull ended now with ``target`` [m] to reach."""
+    x = d.flexvert_xpos[scene.flex_vert0:scene.flex_vert0 + len(scene.mesh.vertices)]
+    if not np.isfinite(x).all():
+        return Verdict("caught", "unstable")
+    rings = rings_now(scene, d)
+    poly = scene.arm.polyline()
+    return classify(armhole=ring_placement(rings[0], poly), target_s=target,
+                    dressed=dressed_length(rings, poly), peak_force=peak,
+                    tool_collision=collision, force_stopped=stopped, snag_force=p.snag_force)
+
+
 def simulate_pull(scene: PullScene, subtask: Subtask = "forearm", *, record_every: float = 0.0,
                   ) -> tuple[PullResult, list[NDArray[np.float64]]]:
     """Run the pull of ``scene``; returns its result and, with ``record_every`` > 0 [s],
@@ -332,7 +390,8 @@ def simulate_pull(scene: PullScene, subtask: Subtask = "forearm", *, record_ever
     t_wall = time.perf_counter()
     m, p = scene.model, scene.params
     d = mujoco.MjData(m)
-    collision = tool_hits_arm(scene)
+    first_hit = tool_first_hit(scene)
+    collision = math.isfinite(first_hit)
     target = target_arc_length(scene.arm, subtask)
     frames: list[NDArray[np.float64]] = []
     pos, quat = scene.trajectory.at(np.array([0.0]))
@@ -348,7 +407,20 @@ def simulate_pull(scene: PullScene, subtask: Subtask = "forearm", *, record_ever
     steps = 0
     s_done = 0.0
     n_vert = len(scene.mesh.vertices)
-    n_total = 0 if (collision and p.skip_on_tool_collision) else n_settle + n_move
+    poly = scene.arm.polyline()
+    labels = [w.label for w in scene.trajectory.waypoints]
+    s_elbow = math.inf
+    if subtask == "whole_arm" and labels[:2] == ["start", "elbow"]:
+        s_elbow = float(np.linalg.norm(scene.trajectory.waypoints[1].position
+                                       - scene.trajectory.waypoints[0].position))
+    n_total = n_settle + n_move
+    if collision and p.skip_on_tool_collision:
+        # the outcome is decided; a whole-arm pull whose tool hits the arm only after the
+        # elbow still runs its forearm stage, for the forearm's label
+        n_total = (n_settle + int(math.ceil(s_elbow / p.speed / p.timestep)) + 1
+                   if first_hit > s_elbow else 0)
+    stage: Verdict | None = None
+    fore_target = target_arc_length(scene.arm, "forearm")
     for k in range(n_total):
         if k >= n_settle:
             s_done = min(L, (k - n_settle + 1) * p.timestep * p.speed)
@@ -368,6 +440,8 @@ def simulate_pull(scene: PullScene, subtask: Subtask = "forearm", *, record_ever
             if k >= n_settle and f >= p.force_stop:
                 stopped = True
                 break
+        if stage is None and s_done >= s_elbow:
+            stage = _judge(scene, d, fore_target, peak, first_hit <= s_elbow, False, p)
         if rec_k and k % rec_k == 0:
             frames.append(np.concatenate([d.qpos, d.mocap_pos[scene.tool_mocap],
                                           d.mocap_quat[scene.tool_mocap]]))
@@ -375,7 +449,6 @@ def simulate_pull(scene: PullScene, subtask: Subtask = "forearm", *, record_ever
     if not np.isfinite(x).all() or np.linalg.norm(x - scene.arm.shoulder, axis=1).max() > 3.0:
         stable = False
     rings = rings_now(scene, d) if stable else []
-    poly = scene.arm.polyline()
     if stable:
         arm_place = ring_placement(rings[0], poly)
         dressed = dressed_length(rings, poly)
@@ -385,7 +458,11 @@ def simulate_pull(scene: PullScene, subtask: Subtask = "forearm", *, record_ever
     verdict = classify(armhole=arm_place, target_s=target, dressed=dressed, peak_force=peak,
                        tool_collision=collision, force_stopped=stopped, snag_force=p.snag_force)
     if not stable:
-        verdict = type(verdict)("caught", "unstable")
+        verdict = Verdict("caught", "unstable")
+    if math.isfinite(s_elbow) and stage is None:  # stopped (or skipped) before the elbow
+        stage = verdict
+    if stage is not None and not stable:
+        stage = Verdict("caught", "unstable")
     result = PullResult(
         outcome=verdict.outcome, reason=verdict.reason, dressed_length=dressed,
         dressed_fraction=dressed / scene.arm.dims.length,
@@ -393,6 +470,7 @@ def simulate_pull(scene: PullScene, subtask: Subtask = "forearm", *, record_ever
         armhole_winding=arm_place.winding, peak_force=peak, final_force=force_now,
         tool_collision=collision, force_stopped=stopped, path_done=s_done / L if L else 1.0,
         stable=stable, sim_seconds=float(d.time), wall_seconds=time.perf_counter() - t_wall,
-        steps=steps, force_trace=trace,
+        steps=steps, forearm_outcome=stage.outcome if stage else "",
+        forearm_reason=stage.reason if stage else "", force_trace=trace,
     )  # fmt: skip
     return result, frames
