@@ -12,7 +12,8 @@ from taskcentric.cli import main
 from taskcentric.fileio import read_yaml
 
 DATA = resources.files("taskcentric") / "data"
-FOLDERS = {"task": "tasks", "person": "people", "room": "rooms", "robot": "robots"}
+FOLDERS = {"task": "tasks", "person": "people", "room": "rooms", "robot": "robots",
+           "participant": "participants"}
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +25,8 @@ def exported(tmp_path_factory):
 
 
 def test_every_format_is_exported(exported):
-    assert set(exported) == {"task", "person", "room", "robot", "result", "lookup"}
+    assert set(exported) == {"task", "person", "room", "robot", "result", "lookup",
+                             "participant"}
     for schema in exported.values():
         jsonschema.Draft202012Validator.check_schema(schema)
 

@@ -46,7 +46,6 @@ import io
 import json
 import math
 import os
-import subprocess
 import time
 import zlib
 from collections.abc import Callable, Mapping, Sequence
@@ -60,6 +59,7 @@ import numpy as np
 
 from taskcentric import __version__
 from taskcentric.errors import InvalidInputError
+from taskcentric.provenance import source_commit
 
 ROOM = "bed"
 MANNEQUIN = "mannequin"
@@ -482,7 +482,7 @@ def run_study(
         store.put(f"invocation|{_now()}", {}, {
             "command": command or "run_study", "budget": budget, "workers": workers,
             "computed": computed, "errors": len(errors), "wall_seconds": wall,
-            "commit": _commit()}, wall)
+            "commit": source_commit()}, wall)
         results = {k: store.get(k).result for k in jobs if k in store}
         lookups = {k: s.result for k, s in store.items() if k.startswith("lookup|")}
         invocations = [s.result for k, s in store.items() if k.startswith("invocation|")]
@@ -558,21 +558,6 @@ def _in_process(jobs: Mapping[str, dict[str, Any]], fn: Callable):
 
 def _now() -> str:
     return datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
-
-
-def _commit() -> str:
-    """The source's git commit, ``+dirty`` when the package's files differ from it."""
-    root = Path(__file__).resolve().parents[3]
-    try:
-        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short=12", "HEAD"],
-                              capture_output=True, text=True, timeout=10)
-        if head.returncode != 0:
-            return "unknown (not a git checkout)"
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--",
-                                "src"], capture_output=True, text=True, timeout=10)
-        return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
-    except (OSError, subprocess.SubprocessError):
-        return "unknown (no git)"
 
 
 # ---------------------------------------------------------------------------- tables
@@ -978,7 +963,7 @@ def report_text(tables: Mapping[str, list[dict[str, Any]]], *, size: StudySize, 
     lines = [
         f"# Chapter 3 study in simulation ({budget} budget)", "",
         f"Produced by `{last.get('command', 'run_study')}` at commit "
-        f"`{last.get('commit', _commit())}` (taskcentric {__version__}), seed {seed}.", "",
+        f"`{last.get('commit', source_commit())}` (taskcentric {__version__}), seed {seed}.", "",
         "Wall time per invocation: " + "; ".join(
             f"{inv.get('wall_seconds', 0):.0f} s ({inv.get('computed', 0)} jobs computed, "
             f"{inv.get('workers', 1)} workers, commit {inv.get('commit', '?')})"

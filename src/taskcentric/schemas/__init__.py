@@ -1,7 +1,7 @@
 """Typed schemas (pydantic v2) of every file taskcentric reads.
 
-One model per format: ``task``, ``person``, ``room``, ``robot`` (the YAML files a
-user writes) and ``result``, ``lookup`` (the JSON files taskcentric writes and
+One model per format: ``task``, ``person``, ``room``, ``robot``, ``participant``
+(the YAML files a user writes; ``participant`` is dressing's seated person) and ``result``, ``lookup`` (the JSON files taskcentric writes and
 reads back). :func:`json_schemas` gives a JSON Schema per format for editors
 (``taskcentric schema export --out DIR``).
 """
@@ -21,6 +21,7 @@ FORMATS: dict[str, tuple[str, str]] = {
     "robot": ("taskcentric.schemas.robot", "RobotFile"),
     "result": ("taskcentric.schemas.result", "ResultFile"),
     "lookup": ("taskcentric.schemas.lookup", "LookupFile"),
+    "participant": ("taskcentric.schemas.participant", "ParticipantFile"),
 }
 
 
