@@ -551,6 +551,33 @@ def cmd_reproduce_chapter3(args: argparse.Namespace) -> int:
     return 1 if res.errors else 0
 
 
+def cmd_reproduce_chapter4(args: argparse.Namespace) -> int:
+    """The Chapter 4 study (taskcentric.dressing.study)."""
+    import shlex
+    import time
+
+    from taskcentric.dressing.study import run_study
+
+    out = _out_dir(args.out)
+    command = shlex.join(["taskcentric", "reproduce", "chapter4", "--budget", args.budget,
+                          "--seed", str(args.seed), "--workers", str(args.workers), "--out",
+                          args.out])
+    t0 = time.perf_counter()
+
+    def note(text: str) -> None:
+        print(f"[{time.perf_counter() - t0:6.0f} s] {text}", file=sys.stderr, flush=True)
+
+    res = run_study(out, budget=args.budget, seed=args.seed, workers=args.workers,
+                    progress=note, command=command)
+    for r in res.participants:
+        print(f"{r['participant']:<14} {r['sleeves']:<11} plan {r['plan_seconds']:6.0f} s  "
+              f"cloth {'success' if r['cloth_success'] else 'FAILED '}  execution "
+              f"{100 * r['execution_success_rate']:5.1f} % of {r['trials']}")
+    print(f"wrote {out / 'report.md'}, {out / 'participants.csv'}, {out / 'feasibility.json'}, "
+          f"{out / 'fig_4_4.png'} ({res.wall_seconds:.0f} s)")
+    return 0
+
+
 # ---------------------------------------------------------------------------- parser
 
 
@@ -733,6 +760,17 @@ def build_parser() -> argparse.ArgumentParser:
                     help="local worker processes (1..256)")
     c3.add_argument("--out", required=True, type=ca.path_arg, help="directory for the study")
     c3.set_defaults(func=cmd_reproduce_chapter3)
+    c4 = rsub2.add_parser("chapter4", help="TOORAD: Fig. 4.4, the feasibility space, a plan, "
+                          "its cloth simulation and its execution with arm motion for every "
+                          "built-in participant")
+    c4.add_argument("--budget", choices=("quick", "paper"), default="paper",
+                    help="paper (default): the full Fig. 4.4 grid, every built-in participant, "
+                         "20 trials each; quick: a CI-sized run")
+    c4.add_argument("--seed", type=ca.seed_arg, default=0, help=SEED_HELP)
+    c4.add_argument("--workers", type=ca.workers_arg, default=1,
+                    help="local worker processes (1..256)")
+    c4.add_argument("--out", required=True, type=ca.path_arg, help="directory for the study")
+    c4.set_defaults(func=cmd_reproduce_chapter4)
 
     si = ssub.add_parser("info", help="the scene's parameter map")
     scene_args(si)

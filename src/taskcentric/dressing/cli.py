@@ -61,6 +61,18 @@ def add_parser(subparsers: Any) -> None:
     f.add_argument("--out", required=True, type=ca.path_arg, help="directory for the figure")
     f.set_defaults(func=cmd_fig44)
 
+    from taskcentric.dressing.plan_cli import add_plan_parser
+
+    add_plan_parser(sub)
+
+    from taskcentric.dressing.execution_cli import add_parser as _simulate
+
+    _simulate(sub)
+
+    from taskcentric.dressing.feasibility_cli import add_parser as _feas
+
+    _feas(sub)
+
 
 def _numbers(text: str, flag: str, lo: float, hi: float, unit: str) -> list[float]:
     from taskcentric.errors import InvalidInputError

@@ -25,6 +25,7 @@ the force stop ends the pull as the robot would. The outcome follows
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import asdict, dataclass, field
@@ -168,6 +169,11 @@ class PullScene:
     arm: ArmGeometry
     trajectory: Trajectory
     params: ClothParams
+    arm_mocaps: tuple[int, ...] = ()
+    """With ``build_scene(..., movable_arm=True)``: the mocap ids of the upper arm (its
+    origin at the shoulder joint) and of the forearm with the hand and fist (origin at
+    the elbow); both hold ``arm``'s capsules at the identity rotation, so
+    :func:`set_arm_pose` moves them. Empty for the static arm."""
 
 
 def _tool_T_vertices(mesh: SleeveMesh, p: ClothParams) -> NDArray[np.float64]:
@@ -200,13 +206,19 @@ def _held_vertices(mesh: SleeveMesh, p: ClothParams) -> NDArray[np.int64]:
 
 
 def build_scene(arm: ArmGeometry, trajectory: Trajectory, gown: GownSpec | None = None,
-                params: ClothParams | None = None, participant=None) -> PullScene:
+                params: ClothParams | None = None, participant=None, *,
+                movable_arm: bool = False) -> PullScene:
     """The MuJoCo model of one pull of ``gown``'s sleeve along ``trajectory`` on ``arm``.
 
     With ``participant`` the rest of the seated body (trunk, head, thighs, shins) and
     the wheelchair (:mod:`taskcentric.dressing.body`) are in the scene too, as static
     geoms the sleeve collides with; the force on the arm counts the arm only. Without
     it the arm is alone (Fig. 4.4's isolated arm, as the original's PhysX study).
+
+    With ``movable_arm`` the arm's capsules sit on two mocap bodies (``arm_upper`` at the
+    shoulder joint, ``arm_lower`` at the elbow: forearm, hand and fist), so the arm can be
+    posed at run time (:func:`set_arm_pose`; the execution study's involuntary motion).
+    Their initial pose is ``arm``'s: left still, the capsules are the static arm's.
     """
     gown = gown or GownSpec()
     p = params or ClothParams()
@@ -224,8 +236,18 @@ def build_scene(arm: ArmGeometry, trajectory: Trajectory, gown: GownSpec | None 
                      builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[1.0, 1.0, 1.0],
                      rgb2=[0.82, 0.86, 0.92], width=64, height=64)
 
+    parents = {}
+    if movable_arm:
+        up = spec.worldbody.add_body(name="arm_upper", mocap=True, pos=list(arm.shoulder))
+        low = spec.worldbody.add_body(name="arm_lower", mocap=True, pos=list(arm.elbow))
+        parents = {"upper_arm": (up, arm.shoulder), "forearm": (low, arm.elbow),
+                   "hand": (low, arm.elbow), "fist": (low, arm.elbow)}
     for k, c in enumerate(arm.capsules):
-        spec.worldbody.add_geom(
+        if movable_arm:  # the same capsule, in its mocap body's frame (identity rotation)
+            parent, origin = parents[c.segment]
+            c = dataclasses.replace(c, p0=tuple(map(float, np.subtract(c.p0, origin))),
+                                    p1=tuple(map(float, np.subtract(c.p1, origin))))
+        (parent if movable_arm else spec.worldbody).add_geom(
             name=f"arm/{c.segment}_{k}",
             type=mujoco.mjtGeom.mjGEOM_SPHERE if c.p0 == c.p1 else mujoco.mjtGeom.mjGEOM_CAPSULE,
             **({"pos": list(c.p0)} if c.p0 == c.p1 else {"fromto": [*c.p0, *c.p1]}),
@@ -284,7 +306,9 @@ def build_scene(arm: ArmGeometry, trajectory: Trajectory, gown: GownSpec | None 
     return PullScene(model=model, mesh=mesh, arm_geoms=arm_geoms,
                      tool_mocap=int(model.body("tool").mocapid[0]),
                      tool_geom=int(model.geom("tool_box").id), flex_vert0=vert0, held=held,
-                     arm=arm, trajectory=trajectory, params=p)
+                     arm=arm, trajectory=trajectory, params=p,
+                     arm_mocaps=(int(model.body("arm_upper").mocapid[0]),
+                                 int(model.body("arm_lower").mocapid[0])) if movable_arm else ())
 
 
 def _add_body(spec: mujoco.MjSpec, participant, p: ClothParams) -> None:
@@ -355,12 +379,58 @@ def arm_contact_force(model: mujoco.MjModel, data: mujoco.MjData, arm_geoms: NDA
 
 
 def set_state(scene: PullScene, data: mujoco.MjData, frame: NDArray[np.float64]) -> None:
-    """Load a recorded frame of :func:`simulate_pull` into ``data`` (then ``mj_forward``)."""
+    """Load a recorded frame of :func:`simulate_pull` into ``data`` (then ``mj_forward``).
+
+    A frame of :func:`frame_now` on a movable arm carries the arm's mocap poses too
+    (position (3), quaternion wxyz (4) per mocap body, after the tool's)."""
     nq = scene.model.nq
     data.qpos[:] = frame[:nq]
     data.mocap_pos[scene.tool_mocap] = frame[nq:nq + 3]
     data.mocap_quat[scene.tool_mocap] = frame[nq + 3:nq + 7]
+    if scene.arm_mocaps and len(frame) >= nq + 7 + 7 * len(scene.arm_mocaps):
+        for k, mid in enumerate(scene.arm_mocaps):
+            a = nq + 7 + 7 * k
+            data.mocap_pos[mid] = frame[a:a + 3]
+            data.mocap_quat[mid] = frame[a + 3:a + 7]
     mujoco.mj_forward(scene.model, data)
+
+
+def frame_now(scene: PullScene, data: mujoco.MjData) -> NDArray[np.float64]:
+    """The state of ``data`` as a frame for :func:`set_state`: ``[qpos, tool position (3),
+    tool quaternion wxyz (4)]`` and, on a movable arm, each arm mocap body's position and
+    quaternion."""
+    parts = [data.qpos, data.mocap_pos[scene.tool_mocap], data.mocap_quat[scene.tool_mocap]]
+    for mid in scene.arm_mocaps:
+        parts += [data.mocap_pos[mid], data.mocap_quat[mid]]
+    return np.concatenate(parts)
+
+
+def _quat_between(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The smallest rotation (quaternion wxyz) taking unit vector ``a`` to unit vector ``b``."""
+    c = float(np.dot(a, b))
+    if c < -1.0 + 1e-9:  # opposite: a half turn about any axis normal to a
+        n = np.cross(a, [1.0, 0.0, 0.0])
+        n = n if np.linalg.norm(n) > 1e-6 else np.cross(a, [0.0, 1.0, 0.0])
+        return np.concatenate([[0.0], n / np.linalg.norm(n)])
+    q = np.concatenate([[1.0 + c], np.cross(a, b)])
+    return q / np.linalg.norm(q)
+
+
+def set_arm_pose(scene: PullScene, data: mujoco.MjData, arm: ArmGeometry) -> None:
+    """Move a movable arm's capsules (``build_scene(..., movable_arm=True)``) to the posed
+    ``arm`` (the same participant's arm: its segment lengths and radii are the scene's).
+
+    The capsules are round about their axes, so each mocap body takes the smallest
+    rotation from the scene's arm's axis to ``arm``'s: the upper arm about the shoulder
+    joint, the forearm with the hand and fist placed at the new elbow. Takes effect at
+    the next ``mj_step`` (or ``mj_kinematics``)."""
+    if not scene.arm_mocaps:
+        raise ValueError("the scene's arm is static; build it with movable_arm=True")
+    up, low = scene.arm_mocaps
+    data.mocap_pos[up] = arm.shoulder
+    data.mocap_quat[up] = _quat_between(scene.arm.upper_arm_axis, arm.upper_arm_axis)
+    data.mocap_pos[low] = arm.elbow
+    data.mocap_quat[low] = _quat_between(scene.arm.forearm_axis, arm.forearm_axis)
 
 
 def rings_now(scene: PullScene, data: mujoco.MjData) -> list[NDArray[np.float64]]:

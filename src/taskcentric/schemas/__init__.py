@@ -1,8 +1,8 @@
 """Typed schemas (pydantic v2) of every file taskcentric reads.
 
 One model per format: ``task``, ``person``, ``room``, ``robot``, ``participant``
-(the YAML files a user writes; ``participant`` is dressing's seated person) and ``result``, ``lookup`` (the JSON files taskcentric writes and
-reads back). :func:`json_schemas` gives a JSON Schema per format for editors
+(the YAML files a user writes; ``participant`` is dressing's seated person) and
+``result``, ``lookup`` (the JSON files taskcentric writes and reads back). :func:`json_schemas` gives a JSON Schema per format for editors
 (``taskcentric schema export --out DIR``).
 """
 

@@ -1,0 +1,150 @@
+"""``taskcentric dressing plan``: the three-level optimization for one participant -> plan.json.
+
+    taskcentric dressing plan --participant participant1 --out out/dress
+    taskcentric dressing plan --participant-file me.yaml --workers 2 --budget quick --out out/me
+
+Writes ``DIR/plan.json`` (format ``taskcentric-dressing-plan/1``, the subtasks in
+execution order; see :func:`plan_record`), then, when
+:mod:`taskcentric.dressing.plan_views` and :mod:`taskcentric.dressing.instructions`
+are installed, the pictures and ``instructions.html``. Progress goes to stderr;
+Ctrl-C stops the workers and leaves no plan.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from typing import Any
+
+from taskcentric import cli_args as ca
+
+FORMAT = "taskcentric-dressing-plan/1"
+
+
+def add_plan_parser(sub: Any) -> None:
+    """Add ``plan`` to the ``dressing`` subcommands."""
+    from taskcentric.dressing.optimize import BUDGETS
+
+    p = sub.add_parser("plan", help="choose the subtasks, arm poses and robot configurations "
+                       "(three-level optimization) and write plan.json")
+    who = p.add_mutually_exclusive_group(required=True)
+    who.add_argument("--participant", default=None, help="built-in participant; see "
+                     "`taskcentric dressing participants`")
+    who.add_argument("--participant-file", type=ca.path_arg, help="a participant file")
+    p.add_argument("--workers", type=ca.workers_arg, default=1,
+                   help="local worker processes (1..256), one subtask optimization each")
+    p.add_argument("--budget", choices=sorted(BUDGETS), default="paper",
+                   help="search sizes: paper (the plan to use) or quick (tests, < 60 s)")
+    p.add_argument("--seed", type=ca.seed_arg, default=0)
+    p.add_argument("--feasibility", type=ca.path_arg, default=None,
+                   help="a feasibility label file instead of the shipped one")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--out", required=True, type=ca.path_arg, help="directory for plan.json")
+    p.set_defaults(func=cmd_plan)
+
+
+def plan_record(plan, participant, *, file: str | None, feasibility: dict, command: str,
+                pictures: dict | None = None) -> dict:
+    """The plan.json document of an :class:`taskcentric.dressing.optimize.Plan`."""
+    from taskcentric import __version__
+    from taskcentric.dressing.optimize import subtask_record
+    from taskcentric.dressing.robot_scene import ROBOT_ARM
+
+    return {
+        "format": FORMAT,
+        "participant": {"name": participant.name, "file": file},
+        "robot_arm": ROBOT_ARM,
+        "subtasks": [subtask_record(r) for r in plan.subtasks],
+        "sequence": plan.sequence,
+        "total_score": round(plan.total, 6),
+        "sequences": plan.candidates,
+        "feasible": all(r.feasible for r in plan.subtasks),
+        "plan_seconds": round(plan.seconds, 2),
+        "budget": plan.budget,
+        "seed": plan.seed,
+        "version": __version__,
+        "command": command,
+        "pictures": pictures or {},
+        "feasibility": feasibility,
+    }
+
+
+def _load_feasibility(path: str | None):
+    from taskcentric.errors import TaskcentricError
+
+    try:
+        from taskcentric.dressing.feasibility import load_feasibility
+    except ImportError as e:
+        raise TaskcentricError(f"the feasibility model cannot be loaded "
+                               f"(taskcentric.dressing.feasibility: {e})") from None
+    try:
+        return load_feasibility(path)
+    except TaskcentricError as e:
+        raise TaskcentricError(f"the feasibility model cannot be loaded: {e}") from None
+    except (OSError, ValueError, KeyError) as e:
+        raise TaskcentricError(f"the feasibility model cannot be loaded "
+                               f"({type(e).__name__}: {e})") from None
+
+
+def _pictures(plan_doc: dict, participant, out) -> tuple[dict, list[str]]:
+    """Pictures and instructions when their modules exist (a missing module is a note)."""
+    notes: list[str] = []
+    pictures: dict = {}
+    try:
+        from taskcentric.dressing.plan_views import render_plan_views
+    except ImportError as e:
+        notes.append(f"no pictures (taskcentric.dressing.plan_views: {e})")
+        return pictures, notes
+    pictures = render_plan_views(plan_doc, participant, out)
+    try:
+        from taskcentric.dressing.instructions import write_instructions
+    except ImportError as e:
+        notes.append(f"no instructions.html (taskcentric.dressing.instructions: {e})")
+        return pictures, notes
+    path = write_instructions(plan_doc, participant, pictures, out)
+    notes.append(f"wrote {path}")
+    return pictures, notes
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from taskcentric.dressing.optimize import plan
+    from taskcentric.dressing.participant import load_participant
+    from taskcentric.errors import InvalidInputError
+    from taskcentric.fileio import atomic_write_text, output_dir
+
+    person = load_participant(args.participant_file or args.participant)
+    if not person.sleeves:
+        raise InvalidInputError("sleeves_needing_help", [], "at least one of: left, right",
+                                source=args.participant_file)
+    feas = _load_feasibility(args.feasibility)
+    out = output_dir(args.out)
+    t0 = time.perf_counter()
+
+    def progress(msg: str) -> None:
+        if not args.quiet:
+            print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", file=sys.stderr, flush=True)
+
+    result = plan(person, feas, budget=args.budget, seed=args.seed, workers=args.workers,
+                  progress=progress)
+    command = "taskcentric " + " ".join(sys.argv[1:]) if sys.argv else ""
+    summary = feas.summary() if hasattr(feas, "summary") else {}
+    doc = plan_record(result, person, file=args.participant_file, feasibility=summary,
+                      command=command)
+    pictures, notes = _pictures(doc, person, out)
+    doc["pictures"] = pictures
+    doc["plan_seconds"] = round(time.perf_counter() - t0, 2)
+    atomic_write_text(out / "plan.json", json.dumps(doc, indent=1) + "\n")
+    print(f"{person.name}: {result.sequence} (score {result.total:.3f}, "
+          f"{'feasible' if doc['feasible'] else 'NOT feasible'}) in {doc['plan_seconds']:.0f} s")
+    for s in doc["subtasks"]:
+        a = s["arm_angles_deg"]
+        print(f"  {s['arm']} {s['subtask']}: arm ({a['shoulder_x']:.0f}, {a['shoulder_y']:.0f}, "
+              f"{a['shoulder_z']:.0f}, {a['elbow']:.0f}) deg, base ({s['base']['x']:.2f}, "
+              f"{s['base']['y']:.2f}) m {s['base']['theta']:.2f} rad, torso {s['torso']:.3f} m, "
+              f"reach {s['reach']:.2f}, manipulability {s['manipulability']:.3f}")
+    for n in notes:
+        print(n)
+    print(f"wrote {out / 'plan.json'}")
+    return 0

@@ -1,0 +1,293 @@
+"""The Chapter 4 study: TOORAD in simulation, beside dissertation §4.4.
+
+``taskcentric reproduce chapter4 [--budget quick|paper] [--workers K] --out DIR``
+runs, in simulation, what Chapter 4 reports and what its system could not measure:
+
+* Fig. 4.4: outcomes of the sleeve-pulling policy over the forearm's angle from
+  the horizontal x the tool's offset above the forearm's axis
+  (:mod:`taskcentric.dressing.fig44`; ``fig_4_4.png``, ``fig_4_4.csv``);
+* the policy's feasibility space: the shipped labelled simulations and the
+  classifier the optimizer uses (:mod:`taskcentric.dressing.feasibility`), its
+  accuracy re-measured here on the shipped held-out simulations
+  (``feasibility.json``);
+* for every built-in participant: ``taskcentric dressing plan`` (the three-level
+  optimization; ``plans/<name>/plan.json``, pictures, ``instructions.html``),
+  the plan's nominal execution in cloth simulation (``cloth_success``), and
+  its execution with involuntary arm motion of :data:`ARM_MOTION_DEG` over
+  ``trials`` trials (``execution_success_rate``); ``participants.csv``;
+
+then ``report.md`` beside the dissertation's results. Each participant's
+finished result is written to ``plans/<name>/result.json`` at once, so a killed
+study reruns only the participants that are missing; a folder resumed with
+another budget or seed is refused.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from taskcentric import __version__
+from taskcentric.errors import InvalidInputError, TaskcentricError
+from taskcentric.provenance import source_commit
+
+ARM_MOTION_DEG = 5.0
+"""The issue's involuntary arm motion during execution [deg]."""
+PARTICIPANT_COLUMNS = ("participant", "sleeves", "sequence", "plan_seconds", "cloth_success",
+                       "execution_success_rate", "trials", "max_force_n", "stops", "reach_min",
+                       "feasible")
+DISSERTATION = {
+    "participants_dressed": 4,
+    "consecutive_successes_each": 4,
+    "core_hours_per_participant": 190,
+    "fig44_success_offset_m": 0.10,
+    "sequence": "a single subtask (the whole arm) per sleeve, for all four participants",
+}
+
+
+@dataclass(frozen=True)
+class StudySize:
+    """What a budget runs: the Fig. 4.4 grid, the participants, the plan budget and trials."""
+
+    fig44_angles: tuple[float, ...]
+    fig44_z: tuple[float, ...]
+    participants: tuple[str, ...] | None  # None: every built-in participant
+    plan_budget: str
+    trials: int
+
+
+def budgets() -> dict[str, StudySize]:
+    from taskcentric.dressing import fig44
+
+    return {
+        "quick": StudySize((-30.0, 0.0, 30.0), (0.04, 0.10), ("participant3",), "quick", 2),
+        "paper": StudySize(fig44.ANGLES_DEG, fig44.Z_OFFSETS_M, None, "paper", 20),
+    }
+
+
+@dataclass(frozen=True)
+class StudyResult:
+    """Where the study wrote, and its rows."""
+
+    out: Path
+    participants: list[dict]
+    feasibility: dict
+    fig44: dict
+    wall_seconds: float
+    computed: int
+
+
+def _read_json(path: Path) -> dict | None:
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def _check_settings(out: Path, settings: dict) -> None:
+    """Refuse a folder a study with other settings wrote."""
+    from taskcentric.fileio import atomic_write_text
+
+    path = out / "study.json"
+    old = _read_json(path)
+    if old is not None:
+        diff = [k for k in settings if old.get(k) != settings[k]]
+        if diff:
+            raise InvalidInputError(
+                "--out", str(out), "an empty folder or one this study wrote with the same "
+                + ", ".join(f"{k} (it has {old.get(k)!r}, not {settings[k]!r})" for k in diff))
+        return
+    atomic_write_text(path, json.dumps(settings, indent=2) + "\n")
+
+
+def run_fig44(out: Path, size: StudySize, workers: int,
+              progress: Callable[[str], None] | None = None) -> dict:
+    """Fig. 4.4 into ``out`` (reused when its CSV holds the same grid)."""
+    from taskcentric.dressing import fig44
+
+    csv_path = out / "fig_4_4.csv"
+    want = {(float(a), 0.0, float(z)) for a in size.fig44_angles for z in size.fig44_z}
+    rows = None
+    if csv_path.exists():
+        try:
+            old = fig44.read_csv(csv_path)
+        except (OSError, ValueError, KeyError):
+            old = []
+        if {(r["angle_deg"], r["y_m"], r["z_m"]) for r in old} == want:
+            rows = old
+    if rows is None:
+        rows = fig44.run_grid(size.fig44_angles, size.fig44_z, (0.0,), workers=workers,
+                              progress=(lambda k, n, _r: progress(f"Fig. 4.4 {k}/{n}"))
+                              if progress else None)
+        fig44.write_csv(rows, csv_path)
+    fig44.plot(rows, out / "fig_4_4.png")
+    return fig44.summary(rows)
+
+
+def feasibility_report() -> dict:
+    """The shipped feasibility data and classifier, with its accuracy (``feasibility.json``)."""
+    from taskcentric.dressing.feasibility import load_feasibility
+
+    learned = load_feasibility(rule="learned")
+    s = dict(learned.summary())
+    try:
+        s["radius_rule"] = load_feasibility(rule="radius").summary()
+    except TaskcentricError as e:
+        s["radius_rule"] = {"error": str(e)}
+    for key in ("simulations", "classifier", "accuracy"):
+        if key not in s:
+            raise TaskcentricError(f"the feasibility summary lacks {key!r}")
+    return s
+
+
+def run_participant(name: str, out: Path, size: StudySize, seed: int, workers: int,
+                    progress: Callable[[str], None] | None = None) -> dict:
+    """Plan, nominal execution and trials with arm motion for one participant."""
+    from taskcentric.cli import main
+    from taskcentric.dressing.execution import simulate_plan
+    from taskcentric.fileio import atomic_write_text
+
+    pdir = out / "plans" / name
+    done = _read_json(pdir / "result.json")
+    if done is not None and done.get("trials") == size.trials:
+        return done
+    if progress:
+        progress(f"{name}: planning")
+    rc = main(["dressing", "plan", "--participant", name, "--budget", size.plan_budget,
+               "--seed", str(seed), "--workers", str(workers), "--out", str(pdir)])
+    if rc != 0:
+        raise TaskcentricError(f"dressing plan for {name} exited {rc}")
+    plan = json.loads((pdir / "plan.json").read_text())
+    if progress:
+        progress(f"{name}: nominal execution")
+    nominal = simulate_plan(plan, trials=1, arm_motion_deg=0.0, seed=seed, workers=1)
+    if progress:
+        progress(f"{name}: {size.trials} trials with {ARM_MOTION_DEG:g} deg of arm motion")
+    ex = simulate_plan(plan, trials=size.trials, arm_motion_deg=ARM_MOTION_DEG, seed=seed,
+                       workers=workers)
+    subs = plan["subtasks"]
+    row = {
+        "participant": name,
+        "sleeves": "+".join(dict.fromkeys(s["arm"] for s in subs)),
+        "sequence": plan.get("sequence") or " -> ".join(f"{s['arm']} {s['subtask']}"
+                                                        for s in subs),
+        "plan_seconds": round(float(plan["plan_seconds"]), 1),
+        "cloth_success": bool(nominal.success_rate == 1.0),
+        "execution_success_rate": round(float(ex.success_rate), 4),
+        "trials": int(ex.trials),
+        "max_force_n": round(float(ex.max_force_n), 3),
+        "stops": int(ex.stops),
+        "reach_min": round(min(float(s["reach"]) for s in subs), 3),
+        "feasible": all(bool(s["feasible"]) for s in subs),
+        "execution_seconds": round(float(getattr(ex, "seconds", 0.0)), 1),
+    }
+    atomic_write_text(pdir / "result.json", json.dumps(row, indent=2) + "\n")
+    return row
+
+
+def run_study(out: str | Path, *, budget: str = "paper", seed: int = 0, workers: int = 1,
+              progress: Callable[[str], None] | None = None, command: str = "") -> StudyResult:
+    """The whole study into ``out`` (see the module docstring)."""
+    from taskcentric.dressing.participant import builtin_participants
+    from taskcentric.fileio import atomic_write_text, output_dir
+
+    sizes = budgets()
+    if budget not in sizes:
+        raise InvalidInputError("--budget", budget, choices=tuple(sizes))
+    size = sizes[budget]
+    out = output_dir(str(out))
+    _check_settings(out, {"budget": budget, "seed": seed, "version": __version__})
+    t0 = time.perf_counter()
+    fig = run_fig44(out, size, workers, progress)
+    feas = feasibility_report()
+    atomic_write_text(out / "feasibility.json", json.dumps(feas, indent=2) + "\n")
+    names = size.participants or builtin_participants()
+    rows, computed = [], 0
+    for name in names:
+        had = (out / "plans" / name / "result.json").exists()
+        rows.append(run_participant(name, out, size, seed, workers, progress))
+        computed += 0 if had else 1
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(PARTICIPANT_COLUMNS), extrasaction="ignore")
+    w.writeheader()
+    for r in rows:
+        w.writerow(r)
+    atomic_write_text(out / "participants.csv", buf.getvalue())
+    res = StudyResult(out, rows, feas, fig, time.perf_counter() - t0, computed)
+    atomic_write_text(out / "report.md", report(res, budget=budget, seed=seed, command=command,
+                                                trials=size.trials))
+    return res
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.1f} %"
+
+
+def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: int) -> str:
+    """``report.md``: each result beside the dissertation's."""
+    from taskcentric.evaluation.study import wilson_interval
+
+    f, fe, rows = res.fig44, res.feasibility, res.participants
+    c = f.get("counts", {})
+    lines = [
+        "# Chapter 4 in simulation: TOORAD (robot-assisted dressing of a hospital gown)", "",
+        f"Command: `{command or f'taskcentric reproduce chapter4 --budget {budget}'}`; commit "
+        f"`{source_commit()}` (taskcentric {__version__}), seed {seed}, budget {budget}; "
+        f"{res.wall_seconds:.0f} s of wall time for the {res.computed} participants computed "
+        "in this run (results of earlier runs of the same folder are reused).", "",
+        "## Fig. 4.4: where the sleeve-pulling policy works", "",
+        "![Fig. 4.4](fig_4_4.png)", "",
+        f"{f.get('cells', '?')} simulations: {c.get('success', 0)} success, "
+        f"{c.get('caught', 0)} caught, {c.get('missed', 0)} missed. Success centroid within "
+        f"+-30 deg of horizontal: {f.get('success_centroid_z_m_within_30deg')} m above the "
+        f"forearm's axis (dissertation: the success region is centred near "
+        f"{DISSERTATION['fig44_success_offset_m']:.2f} m, with collisions below about 0.05 m "
+        "and misses far above).", "",
+        "## The feasibility space", "",
+        f"Simulations behind the classifier: {fe.get('simulations')} (the original labelled "
+        "its 2.5 deg grid's neighbourhoods from PhysX runs it never released; a 2.5 deg grid "
+        "of the four arm angles has 4.8 million poses). Classifier used by the optimizer: "
+        f"{fe.get('classifier')}; accuracy on held-out simulations: "
+        f"{_fmt_acc(fe.get('accuracy'))} (target >= 95 %). The original's 7.5 deg "
+        f"radius-neighbour rule: {_fmt_acc((fe.get('radius_rule') or {}).get('accuracy'))}.",
+        "", "Details in `feasibility.json`.", "",
+        "## Participants: plan, cloth simulation, execution with arm motion", "",
+        f"Execution: {trials} trials per participant with {ARM_MOTION_DEG:g} deg of "
+        "involuntary arm motion (target: >= 90 % each); the plan time's target is 30 min on "
+        "this 2-core machine (the original: about "
+        f"{DISSERTATION['core_hours_per_participant']} core-hours).", "",
+        "| participant | sleeves | sequence | plan [s] | cloth success | execution "
+        "(95 % CI) | max force [N] | stops |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        k = round(r["execution_success_rate"] * r["trials"])
+        lo, hi = wilson_interval(k, r["trials"])
+        lines.append(
+            f"| {r['participant']} | {r['sleeves']} | {r['sequence']} | {r['plan_seconds']:.0f} "
+            f"| {'yes' if r['cloth_success'] else 'no'} | {k}/{r['trials']} "
+            f"({_pct(lo)}-{_pct(hi)}) | {r['max_force_n']:.2f} | {r['stops']} |")
+    ok = sum(bool(r["cloth_success"]) for r in rows)
+    good = sum(r["execution_success_rate"] >= 0.9 for r in rows)
+    longest = max((r["plan_seconds"] for r in rows), default=0.0)
+    lines += [
+        "", f"Plans that succeed in cloth simulation: {ok} of {len(rows)}; participants "
+        f"at >= 90 % execution success: {good} of {len(rows)}; longest plan "
+        f"{longest / 60:.1f} min.", "",
+        "The dissertation: four participants with disabilities were dressed, each "
+        f"{DISSERTATION['consecutive_successes_each']} times in a row, and TOORAD chose "
+        f"{DISSERTATION['sequence']}.", "",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _fmt_acc(a: Any) -> str:
+    if isinstance(a, dict):
+        a = a.get("held_out", a.get("whole", next(iter(a.values()), None)))
+    return _pct(float(a)) if isinstance(a, int | float) else str(a)
