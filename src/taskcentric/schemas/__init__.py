@@ -2,8 +2,9 @@
 
 One model per format: ``task``, ``person``, ``room``, ``robot``, ``participant``
 (the YAML files a user writes; ``participant`` is dressing's seated person) and
-``result``, ``lookup`` (the JSON files taskcentric writes and reads back). :func:`json_schemas` gives a JSON Schema per format for editors
-(``taskcentric schema export --out DIR``).
+``result``, ``lookup`` (the JSON files taskcentric writes and reads back).
+:func:`json_schemas` gives a JSON Schema per format for editors (``taskcentric
+schema export --out DIR``).
 """
 
 from __future__ import annotations
