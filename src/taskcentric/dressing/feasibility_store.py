@@ -693,7 +693,8 @@ def ship(store: Store, result: Mapping, rep: Mapping, folder: Path | None = None
                               ("test_accuracy", "test_balanced_accuracy", "cv_accuracy",
                                "model")} for h, d in heads.items()}
                       for r, heads in rep["rules"].items()},
-            "flip": rep["flip"]["overall"], "unit": rep["unit"], "domain": rep["domain"],
+            "flip": {**rep["flip"]["overall"], "per_variant": rep["flip"]["per_variant"]},
+            "unit": rep["unit"], "domain": rep["domain"],
             "command": rep["command"], "version": rep["version"]}
     meta["weights"] = head_weights(folder / DATA_CSV, meta["models"])
     atomic_write_text(folder / DATA_META, json.dumps(meta, indent=2) + "\n")

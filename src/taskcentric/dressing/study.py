@@ -27,6 +27,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -130,16 +131,48 @@ def run_fig44(out: Path, size: StudySize, workers: int,
     return fig44.summary(rows)
 
 
+def _held_out(model, test) -> dict:
+    """Accuracy of ``model``'s two heads on the held-out poses ``test``, measured now."""
+    import numpy as np
+
+    out = {}
+    for head, subtask in (("forearm", "forearm"), ("whole", "whole_arm")):
+        y = test.labels(head)
+        pred = model.feasible(subtask, test.q)
+        tp, tn = int((pred & y).sum()), int((~pred & ~y).sum())
+        out[head] = {"accuracy": round(float((pred == y).mean()), 4),
+                     "balanced_accuracy": round(0.5 * (tp / max(1, int(y.sum()))
+                                                       + tn / max(1, int((~y).sum()))), 4),
+                     "n": int(len(y)), "feasible_share": round(float(np.mean(y)), 4),
+                     "precision": round(tp / max(1, int(pred.sum())), 4)}
+    return out
+
+
 def feasibility_report() -> dict:
-    """The shipped feasibility data and classifier, with its accuracy (``feasibility.json``)."""
-    from taskcentric.dressing.feasibility import load_feasibility
+    """The shipped feasibility data and classifier (``feasibility.json``): the model's
+    summary, and both rules' accuracy re-measured on the shipped held-out simulations
+    (``split=test``: uniformly random poses of the domain, never trained on)."""
+    from taskcentric.dressing.feasibility import (
+        labelled_set,
+        load_feasibility,
+        read_labels,
+        shipped_path,
+    )
 
     learned = load_feasibility(rule="learned")
     s = dict(learned.summary())
+    test = labelled_set(read_labels(shipped_path()), "test")
+    s["held_out"] = _held_out(learned, test)
+    s["accuracy"] = {h: v["accuracy"] for h, v in s["held_out"].items()}
     try:
-        s["radius_rule"] = load_feasibility(rule="radius").summary()
+        radius = load_feasibility(rule="radius")
+        s["radius_rule"] = {**radius.summary(), "held_out": _held_out(radius, test)}
+        s["radius_rule"]["accuracy"] = {h: v["accuracy"]
+                                        for h, v in s["radius_rule"]["held_out"].items()}
     except TaskcentricError as e:
         s["radius_rule"] = {"error": str(e)}
+    s["flip"] = learned.meta.get("flip")
+    s["campaign"] = {k: learned.meta.get(k) for k in ("command", "version", "unit")}
     for key in ("simulations", "classifier", "accuracy"):
         if key not in s:
             raise TaskcentricError(f"the feasibility summary lacks {key!r}")
@@ -250,13 +283,7 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
         f"{DISSERTATION['fig44_success_offset_m']:.2f} m, with collisions below about 0.05 m "
         "and misses far above).", "",
         "## The feasibility space", "",
-        f"Simulations behind the classifier: {fe.get('simulations')} (the original labelled "
-        "its 2.5 deg grid's neighbourhoods from PhysX runs it never released; a 2.5 deg grid "
-        "of the four arm angles has 4.8 million poses). Classifier used by the optimizer: "
-        f"{fe.get('classifier')}; accuracy on held-out simulations: "
-        f"{_fmt_acc(fe.get('accuracy'))} (target >= 95 %). The original's 7.5 deg "
-        f"radius-neighbour rule: {_fmt_acc((fe.get('radius_rule') or {}).get('accuracy'))}.",
-        "", "Details in `feasibility.json`.", "",
+        *_feasibility_lines(fe), "",
         "## Participants: plan, cloth simulation, execution with arm motion", "",
         f"Execution: {trials} trials per participant with {ARM_MOTION_DEG:g} deg of "
         "involuntary arm motion (target: >= 90 % each); the plan time's target is 30 min on "
@@ -283,8 +310,65 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
         "The dissertation: four participants with disabilities were dressed, each "
         f"{DISSERTATION['consecutive_successes_each']} times in a row, and TOORAD chose "
         f"{DISSERTATION['sequence']}.", "",
+        "### The plans' subtasks", "",
+        "| participant | step | arm | subtask | arm angles x, y, z, elbow [deg] | base x, y "
+        "[m], theta [deg] | torso [m] | reach | manipulability | torque cost | stretch [m] |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    for r in rows:
+        plan = _read_json(res.out / "plans" / r["participant"] / "plan.json") or {}
+        for i, st in enumerate(plan.get("subtasks", []), 1):
+            a, bp = st["arm_angles_deg"], st["base"]
+            stretch = st.get("stretch_m")
+            lines.append(
+                f"| {r['participant']} | {i} | {st['arm']} | {st['subtask']} | "
+                f"{a['shoulder_x']:.0f}, {a['shoulder_y']:.0f}, {a['shoulder_z']:.0f}, "
+                f"{a['elbow']:.0f} | {bp['x']:.2f}, {bp['y']:.2f}, "
+                f"{math.degrees(bp['theta']):.0f} | {st['torso']:.3f} | {st['reach']:.2f} | "
+                f"{st['manipulability']:.3f} | {st['torque_cost']:.2f} | "
+                f"{'-' if stretch is None else f'{stretch:.3f}'} |")
+    lines += ["", "Each participant's folder `plans/<name>/` holds `plan.json`, the pictures "
+              "of every subtask from three viewpoints and `instructions.html`.", ""]
     return "\n".join(lines) + "\n"
+
+
+def _feasibility_lines(fe: dict) -> list[str]:
+    ho = fe.get("held_out", {})
+    rr = (fe.get("radius_rule") or {}).get("held_out", {})
+    out = [
+        f"Simulations behind the classifier: {fe.get('simulations')} whole-arm pulls on "
+        "the 50th-percentile participant (a 2.5 deg grid of the four arm angles, the "
+        "original's coarse search, has 4.8 million poses; its PhysX labels were never "
+        "released). Each held-out figure below is measured in this run on the shipped "
+        "held-out simulations (uniformly random poses of the domain, never trained on).",
+        "",
+        "| rule | head | held-out accuracy | balanced | precision | poses | feasible share |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, d in (("learned (" + "/".join(sorted(set((fe.get("classifier") or {})
+                                                      .values()))) + ")", ho),
+                    ("radius 7.5 deg (original)", rr)):
+        for head, v in d.items():
+            out.append(f"| {name} | {head} | {_pct(v['accuracy'])} | "
+                       f"{_pct(v['balanced_accuracy'])} | {_pct(v['precision'])} | {v['n']} | "
+                       f"{_pct(v['feasible_share'])} |")
+    out += ["", "Target: >= 95 % held-out accuracy. The radius rule needs labelled neighbours "
+            "within 7.5 deg: with a few thousand simulations most poses have none and it "
+            "calls them infeasible (the original's grid was dense).", ""]
+    flip = fe.get("flip") or {}
+    per = flip.get("per_variant") or {}
+    if per:
+        out += ["Labels re-simulated with one setting changed (how often a label flips):", "",
+                "| change | poses | forearm flips | whole-arm flips |", "|---|---|---|---|"]
+        for k, v in per.items():
+            out.append(f"| {k} | {v['n']} | {_pct(v['forearm_flip_rate'])} | "
+                       f"{_pct(v['whole_flip_rate'])} |")
+        out += ["", f"Overall {_pct(flip.get('forearm_flip_rate', 0))} (forearm) and "
+                f"{_pct(flip.get('whole_flip_rate', 0))} (whole arm) of {flip.get('n')} "
+                "re-simulations. Friction, the cloth's stiffness, the mesh and the tool's "
+                "offset flip few labels; the gown's size flips almost half, nearly all from "
+                "feasible to infeasible: the policy's start is tuned to one armhole."]
+    return out
 
 
 def _fmt_acc(a: Any) -> str:
