@@ -40,3 +40,27 @@ def test_the_shipped_model_loads_from_its_weights():
     m = load_feasibility()
     assert all(isinstance(h.estimator_, MLPWeights) for h in m.heads.values()
                if getattr(h, "model_", "") == "mlp")
+
+
+class _Elbow:
+    """A stand-in model: feasible iff the elbow is below 70 deg."""
+
+    def feasible(self, subtask, q):
+        return np.atleast_2d(q)[:, 3] < 70.0
+
+    def probability(self, subtask, q):
+        return np.clip((80.0 - np.atleast_2d(q)[:, 3]) / 20.0, 0.0, 1.0)
+
+    def summary(self):
+        return {"rule": "stand-in"}
+
+
+def test_the_margin_rule_requires_the_neighbours_too():
+    from taskcentric.dressing.feasibility import MarginFeasibility
+
+    m = MarginFeasibility(_Elbow(), margin_deg=5.0)
+    q = np.array([[90, 50, 0, e] for e in (60.0, 64.9, 65.1, 69.0, 75.0)])
+    np.testing.assert_array_equal(m.feasible("whole_arm", q), [True, True, False, False, False])
+    np.testing.assert_array_equal(_Elbow().feasible("whole_arm", q), [True] * 4 + [False])
+    np.testing.assert_allclose(m.probability("whole_arm", q)[0], (80.0 - 65.0) / 20.0)
+    assert m.summary()["margin_deg"] == 5.0

@@ -728,6 +728,34 @@ class FeasibilityModel:
                            "self_collision": "excluded"}}
 
 
+class MarginFeasibility:
+    """A pose is feasible only if it and its neighbours ``margin_deg`` away along each of
+    the four angles (both ways) are: the learned counterpart of the original's 7.5 deg
+    radius rule ("every labelled neighbour within 7.5 deg is good"), and the margin a
+    plan needs when the person's arm drifts by a few degrees while the robot pulls.
+    ``probability`` is the lowest of the nine."""
+
+    def __init__(self, base: FeasibilityModel, margin_deg: float = 5.0) -> None:
+        self.base = base
+        self.margin_deg = float(margin_deg)
+        self.offsets = np.vstack([np.zeros(4), *(s * self.margin_deg * np.eye(4)[i]
+                                                 for i in range(4) for s in (1.0, -1.0))])
+
+    def _each(self, fn, subtask: str, q_deg: NDArray) -> NDArray:
+        q = np.atleast_2d(np.asarray(q_deg, float))
+        shifted = (q[None, :, :] + self.offsets[:, None, :]).reshape(-1, 4)
+        return fn(subtask, shifted).reshape(len(self.offsets), len(q))
+
+    def feasible(self, subtask: str, q_deg: NDArray) -> NDArray[np.bool_]:
+        return self._each(self.base.feasible, subtask, q_deg).all(axis=0)
+
+    def probability(self, subtask: str, q_deg: NDArray) -> NDArray[np.float64]:
+        return self._each(self.base.probability, subtask, q_deg).min(axis=0)
+
+    def summary(self) -> dict:
+        return {**self.base.summary(), "margin_deg": self.margin_deg}
+
+
 # ---------------------------------------------------------------------- shipped data
 CSV_COLUMNS = ("shoulder_x", "shoulder_y", "shoulder_z", "elbow", "forearm_ok", "whole_ok",
                "outcome", "reason", "split", "variant")

@@ -40,6 +40,10 @@ def add_plan_parser(sub: Any) -> None:
     p.add_argument("--seed", type=ca.seed_arg, default=0)
     p.add_argument("--feasibility", type=ca.path_arg, default=None,
                    help="a feasibility label file instead of the shipped one")
+    p.add_argument("--feasibility-margin-deg", type=ca.float_in(0.0, 15.0, "a number of degrees"),
+                   default=0.0, metavar="DEG",
+                   help="call an arm pose feasible only if the poses DEG away along each "
+                        "angle are too (0..15; default 0: the pose alone)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--out", required=True, type=ca.path_arg, help="directory for plan.json")
     p.set_defaults(func=cmd_plan)
@@ -119,6 +123,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise InvalidInputError("sleeves_needing_help", [], "at least one of: left, right",
                                 source=args.participant_file)
     feas = _load_feasibility(args.feasibility)
+    if args.feasibility_margin_deg > 0:
+        from taskcentric.dressing.feasibility import MarginFeasibility
+
+        feas = MarginFeasibility(feas, args.feasibility_margin_deg)
     out = output_dir(args.out)
     t0 = time.perf_counter()
 
