@@ -19,8 +19,11 @@ demo: system $(STAMP)
 	$(VENV)/bin/taskcentric toc optimize --task shaving --env bed --budget paper --out out/shaving
 	$(VENV)/bin/taskcentric toc evaluate --result out/shaving/result.json --trials 200
 
+# the tests in TEST_WORKERS processes (a file each), then the real-time ones alone
+TEST_WORKERS ?= 2
 test: system $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(TEST_WORKERS) --dist loadfile -m "not realtime"
+	$(PY) -m pytest -q -m realtime
 
 bench: $(STAMP)
 	mkdir -p out

@@ -40,8 +40,14 @@ def test_the_quick_study_writes_every_output(study):
     assert 0.0 <= float(r["execution_success_rate"]) <= 1.0 and r["trials"] == "2"
     plan = json.loads((out / "plans/participant3/plan.json").read_text())
     assert {s["arm"] for s in plan["subtasks"]} == {"left"}
+    # the plan was checked in cloth simulation (the quick budget: one trial per candidate)
+    val = plan["validation"]
+    assert val["settings"]["trials"] == 1 and val["simulations"] >= 1
+    assert all(s["validation"]["trials"] <= 1 for s in plan["subtasks"])
+    assert r["validated"] == str(val["validated"])
     report = (out / "report.md").read_text()
     assert "participant3" in report and "Fig. 4.4" in report and "commit" in report
+    assert "checked in cloth simulation" in report
 
 
 @pytest.mark.slow

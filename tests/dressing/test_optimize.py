@@ -243,6 +243,26 @@ def test_plan_cli_quick_writes_a_valid_plan(capsys, tmp_path, stand_in):
         assert s["feasible"] == (s["reach"] == 1.0 and s["score"] < 20)
         assert s["stretch_m"] is None  # one sleeve: no stretch
     assert "wrote" in text and str(out / "plan.json") in text
+    # checked in cloth simulation (quick: one trial per candidate pose), and said so
+    assert doc["validation"]["settings"]["trials"] == 1
+    assert [s["validation"]["arm"] for s in subs] == [s["arm"] for s in subs]
+    assert "in cloth simulation" in text
+
+
+def test_no_validation_when_asked(capsys, tmp_path, stand_in, monkeypatch):
+    from taskcentric.dressing import validate
+
+    def never(*a, **k):
+        raise AssertionError("validation ran")
+
+    monkeypatch.setattr(validate, "validate", never)
+    out = tmp_path / "plan"
+    code, text, err = _run(capsys, "dressing", "plan", "--participant", "participant3",
+                           "--budget", "quick", "--validation-trials", "0", "--out", str(out))
+    assert code == 0, err
+    doc = json.loads((out / "plan.json").read_text())
+    assert doc["validation"] == {} and "validation" not in doc["subtasks"][0]
+    assert "not validated in cloth simulation" in text
 
 
 def test_interrupted_plan_leaves_no_plan_json(capsys, tmp_path, stand_in, monkeypatch):

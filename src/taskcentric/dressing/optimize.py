@@ -19,6 +19,11 @@
   point), so the eight two-sleeve sequences need twelve subtask optimizations
   (six with no stretch, six constrained by the other shoulder's fixed point),
   run in parallel processes (``workers``).
+* **Validation**, :mod:`taskcentric.dressing.validate`: the best sequences are run
+  in cloth simulation on the participant's model with the execution controller
+  and involuntary arm motion; a subtask's pose that fails is replaced by the
+  middle level's next-best reached pose (``SubtaskResult.alternatives``, refined
+  by :func:`finish_candidate`).
 
 Scores (§9; >= 20 infeasible pose, >= 10 the robot fails):
 
@@ -54,7 +59,7 @@ import math
 import time
 import zlib
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -120,10 +125,16 @@ class Budget:
     steps: int = 2
     final_steps: int = 8
     ik_step: float = 0.2
+    alternatives: int = 5
+    """Besides the best pose, this many other reached poses are kept per subtask for the
+    validation in cloth simulation (:mod:`taskcentric.dressing.validate`)."""
+    alternative_separation_deg: float = 8.0
+    """Kept poses differ from each other by at least this in some angle [deg]."""
 
 
 BUDGETS: dict[str, Budget] = {
-    "quick": Budget("quick", 15.0, 4, 2, 1, 4, 2, 4, 2, steps=2, final_steps=4),
+    "quick": Budget("quick", 15.0, 4, 2, 1, 4, 2, 4, 2, steps=2, final_steps=4,
+                    alternatives=1),
     "paper": Budget("paper", 10.0, 8, 6, N_CLUSTERS, 8, 6, 8, 8),
 }
 
@@ -339,6 +350,11 @@ class SubtaskResult:
     evaluations: dict[str, int] = field(default_factory=dict)
     seconds: float = 0.0
     why: str = ""
+    alternatives: tuple[tuple[float, tuple[float, ...], tuple[float, ...]], ...] = ()
+    """The next-best distinct poses the robot reached, best first: (middle score, arm
+    angles [deg], base x, y, theta + torso), not yet refined (:func:`finish_candidate`)."""
+    other_q_given: tuple[float, ...] | None = None
+    """The other arm's pose the optimization was given (None: its rest pose)."""
 
     def last_waypoint(self) -> FloatArray:
         return self.person_T_tool[-1, :3, 3]
@@ -358,6 +374,8 @@ class _PoseScorer:
         self.budget, self.seed, self.gown = budget, seed, gown
         self.warm: tuple[float, float, float, float] | None = None
         self.best: tuple[float, np.ndarray, RobotResult | None] | None = None
+        self.reached: list[tuple[float, tuple[float, ...], tuple[float, ...]]] = []
+        """Every evaluated pose the robot reached completely: (score, q, base + torso)."""
         self.n_inner = 0
         self.n_robot_evals = 0
 
@@ -384,6 +402,23 @@ class _PoseScorer:
         out = np.where((out == 0) & (sc > 0), 22 + 100 * sc, out)
         out = np.where((out == 0) & ~feas, 24 + np.clip(1 - prob, 0, 1), out)
         return out
+
+    def alternatives(self, n: int, separation_deg: float
+                     ) -> tuple[tuple[float, tuple[float, ...], tuple[float, ...]], ...]:
+        """Up to ``n`` reached poses other than the best, best first, each at least
+        ``separation_deg`` from the best and from each other in some angle."""
+        if self.best is None or n <= 0:
+            return ()
+        kept = [np.asarray(self.best[1], float)]
+        out = []
+        for total, q, base in sorted(self.reached, key=lambda r: r[0]):
+            qa = np.asarray(q)
+            if all(np.abs(qa - k).max() >= separation_deg for k in kept):
+                kept.append(qa)
+                out.append((float(total), q, base))
+                if len(out) == n:
+                    break
+        return tuple(out)
 
     def trajectory(self, q: Sequence[float], steps: int) -> tuple[FloatArray, list[str]]:
         arm = self.person.pose(self.side, q)
@@ -423,6 +458,9 @@ class _PoseScorer:
         total = TORQUE_WEIGHT * tq + rr.best.score + st.cost
         if rr.best.score >= 0:
             total += 10.0
+        elif rr.best.graph is not None and rr.best.graph.complete:
+            self.reached.append((total, tuple(map(float, q)),
+                                 (*map(float, rr.best.base), float(rr.best.torso))))
         if self.best is None or total < self.best[0]:
             self.best = (total, q.copy(), rr)
             self.warm = (*rr.best.base, rr.best.torso)
@@ -498,8 +536,37 @@ def optimize_subtask(scene: DressingScene, side: str, subtask: str, feasibility:
         ps.fitness(q)
     assert ps.best is not None
     _, q, _ = ps.best
-    return _finish(scene, ps, side, subtask, q, ps.best[0], ps.best[2], budget, sd,
-                   fixed_point, gown, len(cand), t0, "")
+    res = _finish(scene, ps, side, subtask, q, ps.best[0], ps.best[2], budget, sd,
+                  fixed_point, gown, len(cand), t0, "")
+    return replace(res, alternatives=ps.alternatives(budget.alternatives,
+                                                     budget.alternative_separation_deg),
+                   other_q_given=None if other_q_deg is None else tuple(map(float, other_q_deg)))
+
+
+def finish_candidate(scene: DressingScene, result: SubtaskResult, q_deg: Sequence[float],
+                     base_torso: Sequence[float], feasibility: Feasibility, *, budget: Budget,
+                     seed: int = 0, fixed_point: FloatArray | None = None,
+                     gown: GownSpec | None = None) -> SubtaskResult:
+    """Another arm pose for ``result``'s subtask (one of its ``alternatives``, or any pose)
+    refined and scored as the middle level's best is: the final robot-only refinement
+    warm-started from ``base_torso`` (x, y, theta, torso), with ``fixed_point`` the first
+    dressed arm's last waypoint (default: ``result``'s)."""
+    t0 = time.perf_counter()
+    gown = gown or GownSpec()
+    side, subtask = result.side, result.subtask
+    other = "left" if side == "right" else "right"
+    scene.set_person_arm(other, result.other_q_given if result.other_q_given is not None
+                         else scene.rest_q[other])
+    if fixed_point is None and result.fixed_point is not None:
+        fixed_point = np.asarray(result.fixed_point, float)
+    key = f"{side}/{subtask}/{None if fixed_point is None else np.round(fixed_point, 3)}"
+    sd = _seed_for(seed, key)
+    ps = _PoseScorer(scene, side, subtask, feasibility, fixed_point, budget, sd, gown)
+    bt = tuple(float(v) for v in base_torso)
+    warm = RobotResult(RobotEval(0.0, bt[:3], bt[3], None, ""), 0, 0.0)  # type: ignore[arg-type]
+    res = _finish(scene, ps, side, subtask, np.asarray(q_deg, float), 0.0, warm, budget, sd,
+                  fixed_point, gown, result.n_feasible_grid, t0, "")
+    return replace(res, other_q_given=result.other_q_given)
 
 
 def _finish(scene: DressingScene, ps: _PoseScorer, side: str, subtask: str, q: FloatArray,
@@ -562,6 +629,9 @@ class Plan:
     seconds: float
     budget: str
     seed: int
+    validation: dict = field(default_factory=dict)
+    """The check in cloth simulation (:func:`taskcentric.dressing.validate.validate`);
+    empty when the plan was not validated."""
 
 
 def sequences(sleeves: Sequence[str]) -> list[tuple[tuple[str, str], ...]]:
@@ -608,7 +678,8 @@ def _run_task(args: tuple) -> SubtaskResult:
 
 
 def plan(participant, feasibility: Feasibility, *, budget: str | Budget = "paper",
-         seed: int = 0, workers: int = 1, progress: Progress | None = None) -> Plan:
+         seed: int = 0, workers: int = 1, progress: Progress | None = None,
+         validation: Any = "default") -> Plan:
     """The outer level: the best subtask sequence for the participant's sleeves.
 
     Phase 1 optimizes every subtask of every sleeve as the first dressed arm (no
@@ -617,7 +688,11 @@ def plan(participant, feasibility: Feasibility, *, budget: str | Budget = "paper
     rounded to 1 mm). While an arm is dressed the other one rests at its side
     (:func:`taskcentric.dressing.robot_scene.rest_pose`): before it is dressed, and
     after, when the stretch constraint holds its sleeve at the shoulder; so a result
-    depends only on its key. Tasks of a phase run in ``workers`` processes."""
+    depends only on its key. Tasks of a phase run in ``workers`` processes.
+
+    ``validation`` (a :class:`taskcentric.dressing.validate.ValidationSettings`, None for
+    none, "default" for the budget's) then checks the best sequences in cloth simulation
+    and may replace a subtask's pose by the next-best one (:mod:`.validate`)."""
     t0 = time.perf_counter()
     b = budget if isinstance(budget, Budget) else get_budget(budget)
     if not isinstance(workers, int) or workers < 1:
@@ -702,9 +777,22 @@ def plan(participant, feasibility: Feasibility, *, budget: str | Budget = "paper
         total = PSI * len(chosen) + float(np.mean([r.score for r in chosen]))
         results[label(seq)] = (total, tuple(chosen))
     best = min(results, key=lambda k: results[k][0])
-    return Plan(results[best][1], best, results[best][0],
-                {k: round(v[0], 4) for k, v in results.items()}, time.perf_counter() - t0,
-                b.name, int(seed))
+    cands = {k: round(v[0], 4) for k, v in results.items()}
+    if validation == "default":
+        from taskcentric.dressing.validate import VALIDATION
+
+        validation = VALIDATION.get(b.name)
+    if validation is None or validation.trials == 0:
+        return Plan(results[best][1], best, results[best][0], cands, time.perf_counter() - t0,
+                    b.name, int(seed))
+    from taskcentric.dressing.validate import validate
+
+    ranked = sorted(((k, v[0], v[1]) for k, v in results.items()), key=lambda r: r[1])
+    lab, subs_v, total, report = validate(participant, ranked, feasibility, budget=b,
+                                          seed=seed, workers=workers, settings=validation,
+                                          progress=progress)
+    return Plan(subs_v, lab, total, cands, time.perf_counter() - t0, b.name, int(seed),
+                validation=report)
 
 
 def subtask_record(r: SubtaskResult) -> dict:
@@ -742,5 +830,5 @@ def subtask_record(r: SubtaskResult) -> dict:
 
 
 __all__ = ["BUDGETS", "Budget", "Feasibility", "Plan", "RobotProblem", "RobotResult",
-           "SubtaskResult", "get_budget", "interpolate", "optimize_robot", "optimize_subtask",
-           "plan", "sequences", "subtask_record"]
+           "SubtaskResult", "finish_candidate", "get_budget", "interpolate", "optimize_robot",
+           "optimize_subtask", "plan", "sequences", "subtask_record"]

@@ -1,15 +1,25 @@
 """Where the sleeve is on the arm, and the outcome of a pull: success, caught or missed.
 
 Pure geometry on arrays, so it can be checked on synthetic rings. A ring of
-the sleeve is *around* the arm when its points wind once about the arm's axis:
-they are projected on the plane normal to the axis at the point of the axis
-nearest the ring's centroid, and the angle they sweep about that point is
-summed (the winding number, rounded). A ring whose centroid lies beyond the
-fingertip is not around the arm however it winds (a sleeve hanging in front of
-the fist). The sleeve has dressed the arm up to the farthest ring around it,
-measured as arc length along the axis from the fingertip; the dressed fraction
-is that length over the arm's length (fingertip to shoulder), the measure of
-Wang et al. (RSS 2023).
+the sleeve is *around* the arm when either test holds:
+
+* its points wind once about the arm's axis: they are projected on the plane
+  normal to the axis at the point of the axis nearest the ring's centroid, and
+  the angle they sweep about that point is summed (the winding number,
+  rounded); a ring whose centroid lies beyond the fingertip is not around the
+  arm however it winds (a sleeve hanging in front of the fist);
+* the arm's axis (the polyline from the fingertip to the shoulder, continued
+  :data:`PIERCE_EXTENSION_M` past the shoulder) pierces the ring: the signed
+  count of its crossings through the fan of triangles from the ring's centroid
+  is non-zero (:func:`pierce_count`). This is the test for a ring around a
+  bent elbow, which lies oblique to both segments: projected on the plane normal
+  to either one it need not enclose the axis point, so the winding test alone
+  called a sleeve pulled over the elbow "not around" there.
+
+The sleeve has dressed the arm up to the farthest ring around it, measured as
+arc length along the axis from the fingertip; the dressed fraction is that
+length over the arm's length (fingertip to shoulder), the measure of Wang et
+al. (RSS 2023).
 
 Outcomes (``classify``), in this order:
 
@@ -44,6 +54,8 @@ FORCE_STOP_N = 10.0
 """The robot's force stop [N] (original_system.md §9: >= 10 N logged and stops)."""
 SNAG_FORCE_N = 2.0
 TARGET_TOLERANCE_M = 0.02
+PIERCE_EXTENSION_M = 0.05
+"""The arm's axis is continued this far past the shoulder joint for :func:`pierce_count` [m]."""
 
 
 @dataclass(frozen=True)
@@ -51,16 +63,18 @@ class RingPlacement:
     """One ring relative to the arm: arc length [m] from the fingertip of the axis point
     nearest its centroid, distance [m] of the centroid from the axis, and the winding
     number of its points about the axis there; ``beyond_tip`` when the centroid lies
-    past the fingertip."""
+    past the fingertip; ``pierced`` the signed count of the axis's crossings through
+    the ring (:func:`pierce_count`)."""
 
     s: float
     distance: float
     winding: float
     beyond_tip: bool
+    pierced: int = 0
 
     @property
     def around(self) -> bool:
-        return abs(self.winding) >= 0.5 and not self.beyond_tip
+        return (abs(self.winding) >= 0.5 and not self.beyond_tip) or self.pierced != 0
 
 
 def _nearest_on_polyline(p: NDArray[np.float64], poly: NDArray[np.float64]
@@ -105,13 +119,48 @@ def winding_number(points: NDArray[np.float64], centre: NDArray[np.float64],
     return float(d.sum() / (2 * np.pi))
 
 
+def pierce_count(ring: NDArray[np.float64], polyline: NDArray[np.float64],
+                 extension: float = PIERCE_EXTENSION_M) -> int:
+    """The signed number of times the polyline (fingertip first, continued ``extension``
+    [m] along its last segment) passes through the closed loop ``ring`` (n, 3): its
+    crossings of the triangles (centroid, ring[i], ring[i+1]) by the Moller-Trumbore
+    test, each counted with the sign of the triangle's orientation along the segment.
+    Non-zero when the loop encircles the polyline (for a loop that a disc spanned from
+    its centroid describes; a crumpled loop may count a crossing twice with opposite
+    signs, which cancel)."""
+    poly = np.asarray(polyline, float)
+    d = poly[-1] - poly[-2]
+    n = float(np.linalg.norm(d))
+    if n > 1e-12 and extension > 0:
+        poly = np.vstack([poly, poly[-1] + extension * d / n])
+    c = ring.mean(axis=0)
+    e1 = ring - c
+    e2 = np.roll(ring, -1, axis=0) - c
+    total = 0
+    for o, b in zip(poly[:-1], poly[1:], strict=True):
+        e = b - o
+        h = np.cross(e, e2)
+        det = np.einsum("ij,ij->i", e1, h)
+        ok = np.abs(det) > 1e-14
+        inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+        sv = o - c
+        u = (h @ sv) * inv
+        qv = np.cross(sv, e1)
+        v = (qv @ e) * inv
+        t = np.einsum("ij,ij->i", e2, qv) * inv
+        hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= 0) & (t < 1)
+        total += int(np.sign(det[hit]).sum())
+    return total
+
+
 def ring_placement(ring: NDArray[np.float64], polyline: NDArray[np.float64]) -> RingPlacement:
     """Where one ring (n, 3) sits on the arm's axis ``polyline`` (fingertip first)."""
     c = ring.mean(axis=0)
     s, q, u, t_first = _nearest_on_polyline(c, polyline)
     w = winding_number(ring, q, u)
     return RingPlacement(s=float(s), distance=float(np.linalg.norm(c - q)), winding=w,
-                         beyond_tip=t_first < 0.0 and s <= 1e-9)
+                         beyond_tip=t_first < 0.0 and s <= 1e-9,
+                         pierced=pierce_count(ring, polyline))
 
 
 def dressed_length(rings: list[NDArray[np.float64]], polyline: NDArray[np.float64]) -> float:

@@ -44,9 +44,32 @@ def add_plan_parser(sub: Any) -> None:
                    default=0.0, metavar="DEG",
                    help="call an arm pose feasible only if the poses DEG away along each "
                         "angle are too (0..15; default 0: the pose alone)")
+    p.add_argument("--validation-trials", type=ca.int_in(0, 200, "a trial count"), default=None,
+                   metavar="N", help="cloth-simulation trials per candidate pose before the "
+                   "plan is written (the first without arm motion; 0: no validation; default: "
+                   "the budget's, 8 for paper, 1 for quick)")
+    p.add_argument("--validation-candidates", type=ca.int_in(1, 50, "a candidate count"),
+                   default=None, metavar="M", help="poses tried per subtask (default: the "
+                   "budget's, 6 for paper)")
+    p.add_argument("--validation-motion-deg", type=ca.float_in(0.0, 45.0, "a number of degrees"),
+                   default=None, metavar="S", help="involuntary arm motion of the validation "
+                   "trials after the first (default 5)")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--out", required=True, type=ca.path_arg, help="directory for plan.json")
     p.set_defaults(func=cmd_plan)
+
+
+def validation_settings(budget: str, trials: int | None = None, candidates: int | None = None,
+                        motion_deg: float | None = None):
+    """The budget's validation settings with the given ones replaced (None: keep)."""
+    from dataclasses import replace
+
+    from taskcentric.dressing.validate import VALIDATION
+
+    v = VALIDATION[budget]
+    changes = {k: x for k, x in (("trials", trials), ("candidates", candidates),
+                                 ("arm_motion_deg", motion_deg)) if x is not None}
+    return replace(v, **changes) if changes else v
 
 
 def plan_record(plan, participant, *, file: str | None, feasibility: dict, command: str,
@@ -60,11 +83,14 @@ def plan_record(plan, participant, *, file: str | None, feasibility: dict, comma
         "format": FORMAT,
         "participant": {"name": participant.name, "file": file},
         "robot_arm": ROBOT_ARM,
-        "subtasks": [subtask_record(r) for r in plan.subtasks],
+        "subtasks": [{**subtask_record(r), **({"validation": v} if v else {})}
+                     for r, v in zip(plan.subtasks, (plan.validation or {}).get(
+                         "subtasks", [None] * len(plan.subtasks)), strict=True)],
         "sequence": plan.sequence,
         "total_score": round(plan.total, 6),
         "sequences": plan.candidates,
         "feasible": all(r.feasible for r in plan.subtasks),
+        "validation": plan.validation,
         "plan_seconds": round(plan.seconds, 2),
         "budget": plan.budget,
         "seed": plan.seed,
@@ -134,8 +160,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"[{time.perf_counter() - t0:6.0f} s] {msg}", file=sys.stderr, flush=True)
 
+    vset = validation_settings(args.budget, args.validation_trials, args.validation_candidates,
+                               args.validation_motion_deg)
     result = plan(person, feas, budget=args.budget, seed=args.seed, workers=args.workers,
-                  progress=progress)
+                  progress=progress, validation=vset)
     command = "taskcentric " + " ".join(sys.argv[1:]) if sys.argv else ""
     summary = feas.summary() if hasattr(feas, "summary") else {}
     doc = plan_record(result, person, file=args.participant_file, feasibility=summary,
@@ -152,6 +180,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
               f"{a['shoulder_z']:.0f}, {a['elbow']:.0f}) deg, base ({s['base']['x']:.2f}, "
               f"{s['base']['y']:.2f}) m {s['base']['theta']:.2f} rad, torso {s['torso']:.3f} m, "
               f"reach {s['reach']:.2f}, manipulability {s['manipulability']:.3f}")
+    from taskcentric.dressing.validate import summary
+
+    print(summary(result.validation))
     for n in notes:
         print(n)
     print(f"wrote {out / 'plan.json'}")

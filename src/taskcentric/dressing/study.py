@@ -40,9 +40,12 @@ from taskcentric.provenance import source_commit
 
 ARM_MOTION_DEG = 5.0
 """The issue's involuntary arm motion during execution [deg]."""
+METHOD = 2
+"""The study's method (1: plans unchecked; 2: plans validated in cloth simulation, rings
+around a bent elbow counted): a folder written by another is refused, not mixed."""
 PARTICIPANT_COLUMNS = ("participant", "sleeves", "sequence", "plan_seconds", "cloth_success",
                        "execution_success_rate", "trials", "max_force_n", "stops", "reach_min",
-                       "feasible")
+                       "feasible", "validated")
 DISSERTATION = {
     "participants_dressed": 4,
     "consecutive_successes_each": 4,
@@ -219,9 +222,25 @@ def run_participant(name: str, out: Path, size: StudySize, seed: int, workers: i
         "reach_min": round(min(float(s["reach"]) for s in subs), 3),
         "feasible": all(bool(s["feasible"]) for s in subs),
         "execution_seconds": round(float(getattr(ex, "seconds", 0.0)), 1),
+        "validated": bool((plan.get("validation") or {}).get("validated", False)),
+        "validation": {k: v for k, v in (plan.get("validation") or {}).items()
+                       if k in ("simulations", "seconds", "subtasks", "sequences_tried")},
+        "failures": _failures(ex),
     }
     atomic_write_text(pdir / "result.json", json.dumps(row, indent=2) + "\n")
     return row
+
+
+def _failures(ex) -> dict[str, int]:
+    """How the failed trials of an execution report failed: "arm subtask: outcome (reason)"
+    -> count."""
+    out: dict[str, int] = {}
+    for rec in ex.records:
+        for st in rec.subtasks:
+            if st.outcome not in ("success", "not_run"):
+                k = f"{st.arm} {st.subtask}: {st.outcome} ({st.reason})"
+                out[k] = out.get(k, 0) + 1
+    return out
 
 
 def run_study(out: str | Path, *, budget: str = "paper", seed: int = 0, workers: int = 1,
@@ -235,7 +254,8 @@ def run_study(out: str | Path, *, budget: str = "paper", seed: int = 0, workers:
         raise InvalidInputError("--budget", budget, choices=tuple(sizes))
     size = sizes[budget]
     out = output_dir(str(out))
-    _check_settings(out, {"budget": budget, "seed": seed, "version": __version__})
+    _check_settings(out, {"budget": budget, "seed": seed, "version": __version__,
+                          "method": METHOD})
     t0 = time.perf_counter()
     fig = run_fig44(out, size, workers, progress)
     feas = feasibility_report()
@@ -289,6 +309,7 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
         "involuntary arm motion (target: >= 90 % each); the plan time's target is 30 min on "
         "this 2-core machine (the original: about "
         f"{DISSERTATION['core_hours_per_participant']} core-hours).", "",
+        *_validation_lines(rows),
         "| participant | sleeves | sequence | plan [s] | cloth success | execution "
         "(95 % CI) | max force [N] | stops |",
         "|---|---|---|---|---|---|---|---|",
@@ -300,6 +321,11 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
             f"| {r['participant']} | {r['sleeves']} | {r['sequence']} | {r['plan_seconds']:.0f} "
             f"| {'yes' if r['cloth_success'] else 'no'} | {k}/{r['trials']} "
             f"({_pct(lo)}-{_pct(hi)}) | {r['max_force_n']:.2f} | {r['stops']} |")
+    fails = {r["participant"]: r.get("failures") for r in rows if r.get("failures")}
+    if fails:
+        lines += ["", "Failed trials: " + "; ".join(
+            f"{p}: " + ", ".join(f"{k} x{n}" for k, n in f.items()) for p, f in fails.items())
+            + "."]
     ok = sum(bool(r["cloth_success"]) for r in rows)
     good = sum(r["execution_success_rate"] >= 0.9 for r in rows)
     longest = max((r["plan_seconds"] for r in rows), default=0.0)
@@ -330,6 +356,28 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
     lines += ["", "Each participant's folder `plans/<name>/` holds `plan.json`, the pictures "
               "of every subtask from three viewpoints and `instructions.html`.", ""]
     return "\n".join(lines) + "\n"
+
+
+def _validation_lines(rows: list[dict]) -> list[str]:
+    """The plans' check in cloth simulation (:mod:`taskcentric.dressing.validate`)."""
+    val = [r for r in rows if r.get("validation")]
+    if not val:
+        return ["The plans were not checked in cloth simulation before they were written.", ""]
+    out = ["Before it is written, each plan is checked in cloth simulation on the "
+           "participant's model with the execution controller (`taskcentric dressing plan`'s "
+           "validation): each subtask's pose in trials of its own (the first without arm "
+           f"motion, the others with {ARM_MOTION_DEG:g} deg; seeds disjoint from the execution "
+           "trials below), replaced by the optimizer's next-best pose when a trial fails.", "",
+           "| participant | validated | candidates tried per subtask (kept) | validation "
+           "simulations | validation [s] |", "|---|---|---|---|---|"]
+    for r in val:
+        v = r["validation"]
+        per = ", ".join(f"{s['arm']} {s['subtask']} {s['candidates_tried']} "
+                        f"(#{s['candidate']}, {s['successes']}/{s['trials']})"
+                        for s in v.get("subtasks", []))
+        out.append(f"| {r['participant']} | {'yes' if r.get('validated') else 'no'} | {per} | "
+                   f"{v.get('simulations', 0)} | {v.get('seconds', 0):.0f} |")
+    return out + [""]
 
 
 def _feasibility_lines(fe: dict) -> list[str]:
