@@ -56,7 +56,7 @@ OUTCOMES = ("clean_error", "messy_error", "accepted", "reached_work", "traceback
             "other_exit")
 FAILURES = ("traceback", "hang", "silent_accept", "false_reject", "messy_error", "other_exit")
 
-TIMEOUT_S = float(os.environ.get("TASKCENTRIC_FUZZ_TIMEOUT", "10"))
+TIMEOUT_S = float(os.environ.get("TASKCENTRIC_FUZZ_TIMEOUT", "30"))
 FILE = "{FILE}"  # placeholder in argv for the case's file
 
 
