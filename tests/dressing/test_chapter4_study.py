@@ -48,6 +48,9 @@ def test_the_quick_study_writes_every_output(study):
     report = (out / "report.md").read_text()
     assert "participant3" in report and "Fig. 4.4" in report and "commit" in report
     assert "checked in cloth simulation" in report
+    # which code computed each participant
+    assert json.loads((out / "plans/participant3/result.json").read_text())["commit"]
+    assert "Computed at: participant3: `" in report
 
 
 @pytest.mark.slow

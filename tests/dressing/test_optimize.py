@@ -319,3 +319,32 @@ def test_missing_feasibility_data_exits_2(capsys, tmp_path, monkeypatch):
     assert code == 2 and "feasibility model cannot be loaded" in err
     assert len(err.strip().splitlines()) == 1
     assert plan_cli.FORMAT == "taskcentric-dressing-plan/1"
+
+
+def test_alternatives_fill_with_the_best_poses_neighbours(scene):
+    from taskcentric.dressing.garment import GownSpec
+    from taskcentric.dressing.optimize import (
+        RobotEval,
+        RobotResult,
+        _PoseScorer,
+        get_budget,
+    )
+
+    ps = _PoseScorer(scene, "right", "whole_arm", StandIn(), None, get_budget("quick"), 0,
+                     GownSpec())
+    best = np.array([60.0, 40.0, 20.0, 40.0])
+    rr = RobotResult(RobotEval(-0.3, (0.8, -0.2, 3.0), 0.1, None, "reached"), 1, 0.0)
+    ps.best = (0.5, best, rr)
+    # one reached pose too near the best to count, one far enough
+    ps.reached = [(0.6, (62.0, 40.0, 20.0, 40.0), (0.8, -0.2, 3.0, 0.1)),
+                  (0.7, (60.0, 40.0, 20.0, 55.0), (0.7, -0.2, 3.0, 0.1))]
+    alts = ps.alternatives(4, 8.0)
+    assert alts[0] == (0.7, (60.0, 40.0, 20.0, 55.0), (0.7, -0.2, 3.0, 0.1))
+    assert len(alts) == 4
+    for score, q, start in alts[1:]:  # neighbours: 8 deg along one angle, every rule kept
+        d = np.abs(np.asarray(q) - best)
+        assert sorted(d.round(6)) == [0.0, 0.0, 0.0, 8.0]
+        assert ps.rules(np.asarray(q)[None])[0] == 0
+        assert start == (0.8, -0.2, 3.0, 0.1) and score > 0.7
+    qs = [np.asarray(a[1]) for a in alts] + [best]
+    assert all(np.abs(a - b).max() >= 8.0 - 1e-9 for i, a in enumerate(qs) for b in qs[i + 1:])

@@ -405,17 +405,45 @@ class _PoseScorer:
 
     def alternatives(self, n: int, separation_deg: float
                      ) -> tuple[tuple[float, tuple[float, ...], tuple[float, ...]], ...]:
-        """Up to ``n`` reached poses other than the best, best first, each at least
-        ``separation_deg`` from the best and from each other in some angle."""
+        """Up to ``n`` poses other than the best, each at least ``separation_deg`` from
+        the best and from each other in some angle: first the reached poses, best first;
+        then, when those are too few (a narrow feasible region, as the gown's stretch
+        makes for a second arm), the best pose's neighbours ``separation_deg`` away along
+        one angle that keep every rule (range of motion, forearm, self-collision, the
+        feasible set, the stretch), by their cheap score (:meth:`coarse`), with the best
+        pose's base and torso as their start and a score ranked after the reached ones
+        (the robot has not been optimized for them yet)."""
         if self.best is None or n <= 0:
             return ()
-        kept = [np.asarray(self.best[1], float)]
+        best_q = np.asarray(self.best[1], float)
+        kept = [best_q]
         out = []
         for total, q, base in sorted(self.reached, key=lambda r: r[0]):
             qa = np.asarray(q)
             if all(np.abs(qa - k).max() >= separation_deg for k in kept):
                 kept.append(qa)
                 out.append((float(total), q, base))
+                if len(out) == n:
+                    return tuple(out)
+        rr = self.best[2]
+        if rr is None:
+            return tuple(out)
+        start = (*map(float, rr.best.base), float(rr.best.torso))
+        neigh = np.repeat(best_q[None], 8, axis=0)
+        for i in range(4):
+            neigh[2 * i, i] -= separation_deg
+            neigh[2 * i + 1, i] += separation_deg
+        neigh = neigh[self.rules(neigh) == 0]
+        if len(neigh) == 0:
+            return tuple(out)
+        cheap = self.coarse(neigh)
+        worst = max([self.best[0], *(o[0] for o in out)])
+        for j in np.argsort(cheap, kind="stable"):
+            if not np.isfinite(cheap[j]):
+                continue
+            if all(np.abs(neigh[j] - k).max() >= separation_deg - 1e-9 for k in kept):
+                kept.append(neigh[j])
+                out.append((float(worst + 1.0 + cheap[j]), tuple(map(float, neigh[j])), start))
                 if len(out) == n:
                     break
         return tuple(out)

@@ -226,6 +226,7 @@ def run_participant(name: str, out: Path, size: StudySize, seed: int, workers: i
         "validation": {k: v for k, v in (plan.get("validation") or {}).items()
                        if k in ("simulations", "seconds", "subtasks", "sequences_tried")},
         "failures": _failures(ex),
+        "commit": source_commit(),
     }
     atomic_write_text(pdir / "result.json", json.dumps(row, indent=2) + "\n")
     return row
@@ -353,8 +354,13 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
                 f"{math.degrees(bp['theta']):.0f} | {st['torso']:.3f} | {st['reach']:.2f} | "
                 f"{st['manipulability']:.3f} | {st['torque_cost']:.2f} | "
                 f"{'-' if stretch is None else f'{stretch:.3f}'} |")
+    by: dict[str, list[str]] = {}
+    for r in rows:
+        by.setdefault(r.get("commit") or "an earlier version (no commit recorded)",
+                      []).append(r["participant"])
     lines += ["", "Each participant's folder `plans/<name>/` holds `plan.json`, the pictures "
-              "of every subtask from three viewpoints and `instructions.html`.", ""]
+              "of every subtask from three viewpoints and `instructions.html`. Computed at: "
+              + "; ".join(f"{', '.join(v)}: `{k}`" for k, v in by.items()) + ".", ""]
     return "\n".join(lines) + "\n"
 
 

@@ -11,8 +11,10 @@ one (the original validated its plans in simulation too, dissertation §4.4.3).
 
 For each subtask of the best sequence, in execution order, the candidates are
 the middle level's best pose and its ``alternatives`` (other poses the robot
-reached, best first, at least ``Budget.alternative_separation_deg`` apart), each
-refined as the best one is (:func:`taskcentric.dressing.optimize.finish_candidate`).
+reached, best first, at least ``Budget.alternative_separation_deg`` apart; when
+those are too few, as in the narrow region the gown's stretch leaves a second
+arm, the best pose's neighbours that far along one angle), each refined as the
+best one is (:func:`taskcentric.dressing.optimize.finish_candidate`).
 A candidate is run in ``trials`` trials of that arm's sleeve through the arm's
 subtasks chosen so far and the candidate (one continuous simulation, as
 execution runs it): one without arm motion, the rest with ``arm_motion_deg`` of
