@@ -419,10 +419,32 @@ def _feasibility_lines(fe: dict) -> list[str]:
                        f"{_pct(v['whole_flip_rate'])} |")
         out += ["", f"Overall {_pct(flip.get('forearm_flip_rate', 0))} (forearm) and "
                 f"{_pct(flip.get('whole_flip_rate', 0))} (whole arm) of {flip.get('n')} "
-                "re-simulations. Friction, the cloth's stiffness, the mesh and the tool's "
-                "offset flip few labels; the gown's size flips almost half, nearly all from "
-                "feasible to infeasible: the policy's start is tuned to one armhole."]
+                "re-simulations.", *_flip_ranges(per)]
     return out
+
+
+def _flip_ranges(per: dict) -> list[str]:
+    """A sentence on the flip rates: the gown's size apart from the other changes."""
+    gown = {k: v for k, v in per.items() if k.startswith("gown")}
+    rest = {k: v for k, v in per.items() if not k.startswith("gown")}
+
+    def rng(d: dict, key: str) -> str:
+        vals = [100 * v[key] for v in d.values()]
+        return f"{min(vals):.0f}-{max(vals):.0f} %"
+
+    out = []
+    if rest:
+        out.append(f" The other changes ({', '.join(rest)}) flip {rng(rest, 'forearm_flip_rate')} "
+                   f"of the forearm labels and {rng(rest, 'whole_flip_rate')} of the whole-arm "
+                   "labels.")
+    if gown:
+        to_inf = sum(v.get("whole_to_infeasible", 0) for v in gown.values())
+        flips = sum(v.get("whole_flips", 0) for v in gown.values())
+        out.append(f" The gown's size flips {rng(gown, 'forearm_flip_rate')} (forearm) and "
+                   f"{rng(gown, 'whole_flip_rate')} (whole arm), {to_inf} of its {flips} "
+                   "whole-arm flips from feasible to infeasible: the policy's start is tuned "
+                   "to one armhole.")
+    return ["".join(out).strip()] if out else []
 
 
 def _fmt_acc(a: Any) -> str:
