@@ -660,6 +660,18 @@ class TrialFrames:
     times: list[float]
 
 
+def failure_counts(records: Sequence[TrialRecord]) -> dict[str, int]:
+    """How the failed subtasks of ``records`` failed, in order of first appearance:
+    ``"arm subtask: outcome (reason)"`` -> count."""
+    out: dict[str, int] = {}
+    for rec in records:
+        for st in rec.subtasks:
+            if st.outcome not in ("success", "not_run"):
+                k = f"{st.arm} {st.subtask}: {st.outcome} ({st.reason})"
+                out[k] = out.get(k, 0) + 1
+    return out
+
+
 def run_trial(plan: ExecutionPlan, index: int, *, arm_motion_deg: float, seed: int,
               params: ClothParams | None = None, controller: ControllerParams | None = None,
               record_every: float = 0.0,
@@ -831,6 +843,6 @@ def hand_made_plan(participant: str = "male_50th", side: str = "right",
 __all__ = [
     "ARM_TRANSITION_S", "PLAN_FORMAT", "ArmDrift", "ControllerParams", "ExecutionPlan",
     "ExecutionReport", "PlannedSubtask", "SubtaskRecord", "TrialFrames", "TrialRecord",
-    "distance_correction", "hand_made_plan", "nominal_picture", "parse_plan", "read_plan",
-    "run_trial", "simulate_plan", "tool_velocity",
+    "distance_correction", "failure_counts", "hand_made_plan", "nominal_picture", "parse_plan",
+    "read_plan", "run_trial", "simulate_plan", "tool_velocity",
 ]

@@ -506,6 +506,18 @@ def _seed_for(seed: int, key: str) -> int:
     return (int(seed) * 1_000_003 + zlib.crc32(key.encode())) % (2**31 - 2)
 
 
+def _scorer(scene: DressingScene, side: str, subtask: str, feasibility: Feasibility,
+            budget: Budget, seed: int, fixed_point: FloatArray | None,
+            other_q_deg: Sequence[float] | None, gown: GownSpec) -> tuple[_PoseScorer, int]:
+    """The subtask's pose scorer and its seed (from the seed and the subtask's key), the
+    other arm posed (None: at rest)."""
+    other = "left" if side == "right" else "right"
+    scene.set_person_arm(other, other_q_deg if other_q_deg is not None else scene.rest_q[other])
+    key = f"{side}/{subtask}/{None if fixed_point is None else np.round(fixed_point, 3)}"
+    sd = _seed_for(seed, key)
+    return _PoseScorer(scene, side, subtask, feasibility, fixed_point, budget, sd, gown), sd
+
+
 def optimize_subtask(scene: DressingScene, side: str, subtask: str, feasibility: Feasibility,
                      *, budget: Budget, seed: int = 0,
                      fixed_point: FloatArray | None = None,
@@ -518,11 +530,8 @@ def optimize_subtask(scene: DressingScene, side: str, subtask: str, feasibility:
     arm); ``other_q_deg`` the other arm's pose (None: its rest pose)."""
     t0 = time.perf_counter()
     gown = gown or GownSpec()
-    other = "left" if side == "right" else "right"
-    scene.set_person_arm(other, other_q_deg if other_q_deg is not None else scene.rest_q[other])
-    key = f"{side}/{subtask}/{None if fixed_point is None else np.round(fixed_point, 3)}"
-    sd = _seed_for(seed, key)
-    ps = _PoseScorer(scene, side, subtask, feasibility, fixed_point, budget, sd, gown)
+    ps, sd = _scorer(scene, side, subtask, feasibility, budget, seed, fixed_point, other_q_deg,
+                     gown)
     rom = scene.participant.rom[side]
     grid = _grid(rom, budget.grid_step_deg)
     ok = ps.rules(grid) == 0
@@ -582,14 +591,10 @@ def finish_candidate(scene: DressingScene, result: SubtaskResult, q_deg: Sequenc
     t0 = time.perf_counter()
     gown = gown or GownSpec()
     side, subtask = result.side, result.subtask
-    other = "left" if side == "right" else "right"
-    scene.set_person_arm(other, result.other_q_given if result.other_q_given is not None
-                         else scene.rest_q[other])
     if fixed_point is None and result.fixed_point is not None:
         fixed_point = np.asarray(result.fixed_point, float)
-    key = f"{side}/{subtask}/{None if fixed_point is None else np.round(fixed_point, 3)}"
-    sd = _seed_for(seed, key)
-    ps = _PoseScorer(scene, side, subtask, feasibility, fixed_point, budget, sd, gown)
+    ps, sd = _scorer(scene, side, subtask, feasibility, budget, seed, fixed_point,
+                     result.other_q_given, gown)
     bt = tuple(float(v) for v in base_torso)
     warm = RobotResult(RobotEval(0.0, bt[:3], bt[3], None, ""), 0, 0.0)  # type: ignore[arg-type]
     res = _finish(scene, ps, side, subtask, np.asarray(q_deg, float), 0.0, warm, budget, sd,
@@ -678,6 +683,13 @@ def sequences(sleeves: Sequence[str]) -> list[tuple[tuple[str, str], ...]]:
 
 def label(seq: Sequence[tuple[str, str]]) -> str:
     return " -> ".join(f"{a} {s}" for a, s in seq)
+
+
+def stop_pool(pool) -> None:
+    """Stop a process pool now: pending work cancelled, its workers terminated (Ctrl-C)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in list(getattr(pool, "_processes", {}).values()):
+        p.terminate()
 
 
 _WORKER: dict[str, Any] = {}
@@ -780,9 +792,7 @@ def plan(participant, feasibility: Feasibility, *, budget: str | Budget = "paper
             run(second)
     except BaseException:
         if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
-            for p in list(getattr(pool, "_processes", {}).values()):
-                p.terminate()
+            stop_pool(pool)
             pool = None
         raise
     finally:
@@ -859,4 +869,4 @@ def subtask_record(r: SubtaskResult) -> dict:
 
 __all__ = ["BUDGETS", "Budget", "Feasibility", "Plan", "RobotProblem", "RobotResult",
            "SubtaskResult", "finish_candidate", "get_budget", "interpolate", "optimize_robot",
-           "optimize_subtask", "plan", "sequences", "subtask_record"]
+           "optimize_subtask", "plan", "sequences", "stop_pool", "subtask_record"]

@@ -32,7 +32,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 from taskcentric import __version__
 from taskcentric.errors import InvalidInputError, TaskcentricError
@@ -186,7 +185,7 @@ def run_participant(name: str, out: Path, size: StudySize, seed: int, workers: i
                     progress: Callable[[str], None] | None = None) -> dict:
     """Plan, nominal execution and trials with arm motion for one participant."""
     from taskcentric.cli import main
-    from taskcentric.dressing.execution import simulate_plan
+    from taskcentric.dressing.execution import failure_counts, simulate_plan
     from taskcentric.fileio import atomic_write_text
 
     pdir = out / "plans" / name
@@ -225,23 +224,11 @@ def run_participant(name: str, out: Path, size: StudySize, seed: int, workers: i
         "validated": bool((plan.get("validation") or {}).get("validated", False)),
         "validation": {k: v for k, v in (plan.get("validation") or {}).items()
                        if k in ("simulations", "seconds", "subtasks", "sequences_tried")},
-        "failures": _failures(ex),
+        "failures": failure_counts(ex.records),
         "commit": source_commit(),
     }
     atomic_write_text(pdir / "result.json", json.dumps(row, indent=2) + "\n")
     return row
-
-
-def _failures(ex) -> dict[str, int]:
-    """How the failed trials of an execution report failed: "arm subtask: outcome (reason)"
-    -> count."""
-    out: dict[str, int] = {}
-    for rec in ex.records:
-        for st in rec.subtasks:
-            if st.outcome not in ("success", "not_run"):
-                k = f"{st.arm} {st.subtask}: {st.outcome} ({st.reason})"
-                out[k] = out.get(k, 0) + 1
-    return out
 
 
 def run_study(out: str | Path, *, budget: str = "paper", seed: int = 0, workers: int = 1,
@@ -446,8 +433,3 @@ def _flip_ranges(per: dict) -> list[str]:
                    "to one armhole.")
     return ["".join(out).strip()] if out else []
 
-
-def _fmt_acc(a: Any) -> str:
-    if isinstance(a, dict):
-        a = a.get("held_out", a.get("whole", next(iter(a.values()), None)))
-    return _pct(float(a)) if isinstance(a, int | float) else str(a)

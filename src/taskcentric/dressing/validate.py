@@ -48,7 +48,7 @@ from taskcentric.dressing.execution import (
     TrialRecord,
     _init_worker,
     _trial_job,
-    run_trial,
+    failure_counts,
 )
 from taskcentric.dressing.optimize import (
     PSI,
@@ -56,6 +56,7 @@ from taskcentric.dressing.optimize import (
     Feasibility,
     SubtaskResult,
     finish_candidate,
+    stop_pool,
 )
 from taskcentric.dressing.policy import Waypoint
 from taskcentric.errors import InvalidInputError
@@ -122,10 +123,10 @@ class _Trials:
 
     def close(self, cancel: bool = False) -> None:
         if self.pool is not None:
-            self.pool.shutdown(wait=not cancel, cancel_futures=cancel)
             if cancel:
-                for p in list(getattr(self.pool, "_processes", {}).values()):
-                    p.terminate()
+                stop_pool(self.pool)
+            else:
+                self.pool.shutdown(wait=True)
             self.pool = None
 
     @staticmethod
@@ -144,10 +145,8 @@ class _Trials:
         recs: list[TrialRecord] = []
         if self.pool is None:
             for j in jobs:
-                plan, index, s, seed, _, _ = j
-                r = run_trial(plan, index, arm_motion_deg=s, seed=seed)[0]
-                recs.append(r)
-                if not r.success:
+                recs.append(_trial_job(j))
+                if not recs[-1].success:
                     break
         else:
             futs = [self.pool.submit(_trial_job, j) for j in jobs]
@@ -174,11 +173,7 @@ def _fp(r: SubtaskResult) -> tuple[float, ...]:
 
 
 def _failure(recs: list[TrialRecord]) -> str:
-    for rec in recs:
-        for s in rec.subtasks:
-            if s.outcome not in ("success", "not_run"):
-                return f"{s.arm} {s.subtask}: {s.outcome} ({s.reason})"
-    return ""
+    return next(iter(failure_counts(recs)), "")
 
 
 def validate(participant, ranked: Sequence[tuple[str, float, Sequence[SubtaskResult]]],
