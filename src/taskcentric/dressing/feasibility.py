@@ -48,10 +48,15 @@ from taskcentric.dressing.policy import DEFAULT_OFFSET
 
 PARTICIPANT = "male_50th"
 SIDE = "right"
-LABEL_PARAMS = ClothParams(n_around=16, spacing=0.03)
-"""The labelling mesh: 16 points around, 3 cm rings (~2.5 s CPU per whole-arm pull; on
-the Fig. 4.4 grid it agrees with the default 24-point mesh on 109 of 117 cells)."""
-UNIT_VERSION = "feasibility-unit/1"
+LABEL_PARAMS = ClothParams()
+"""The labelling cloth: the default 24-point mesh, the one ``dressing plan``'s validation
+and ``dressing simulate`` run (about 5 s CPU per whole-arm pull). Labels made on a coarser
+16-point mesh (unit version 1) disagreed with the 24-point mesh on 9 % of whole-arm
+held-out poses, nearly all spurious upper-arm snags of the coarse mesh; the classifier
+learnt from them scored 89 % against their own held-out labels."""
+COARSE_PARAMS = ClothParams(n_around=16, spacing=0.03)
+"""The flip study's coarser mesh: 16 points around, 3 cm rings."""
+UNIT_VERSION = "feasibility-unit/2"
 """Bump when the simulation unit changes meaning (it is part of every store key)."""
 FOREARM_ELEVATION_LIMIT_DEG = 30.0
 RADIUS_DEG = 7.5
@@ -91,7 +96,7 @@ def variants() -> dict[str, Variant]:
           Variant("gown_+5%", gown=_gown_scaled(1.05)),
           Variant("offset_z-1cm", offset=(off[0], off[1] - 0.01)),
           Variant("offset_z+1cm", offset=(off[0], off[1] + 0.01)),
-          Variant("mesh_24", params=ClothParams())]
+          Variant("mesh_16", params=COARSE_PARAMS)]
     return {v.name: v for v in vs}
 
 
