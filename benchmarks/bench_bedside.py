@@ -25,13 +25,12 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import load_line, machine, write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 TASKS = ("feeding", "arm_hygiene", "bathing_legs")
@@ -93,8 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         "max_wall_s": float(wall.max()), "median_cpu_s": float(np.median([r["cpu_s"]
                                                                           for r in rows])),
         "real_time_factor": float(np.median(sim / wall)), "per_task": per_task, "rows": rows,
-        "load_average": {"start": list(load0), "end": list(os.getloadavg())},
-        "cpus": os.cpu_count(),
+        **machine(load0),
     }
     print(f"\n{len(rows)} runs: median {out['median_wall_s']:.2f} s wall per run (target "
           f"<= {TARGET_S:g} s), p90 {out['p90_wall_s']:.2f} s, max {out['max_wall_s']:.2f} s; "
@@ -102,12 +100,9 @@ def main(argv: list[str] | None = None) -> int:
     for t, v in per_task.items():
         print(f"  {t:<13} median {v['median_wall_s']:.2f} s wall for {v['median_sim_s']:.0f} s "
               "simulated")
-    print(f"load average {load0[0]:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
+    print(load_line(load0))
     if a.json:
-        path = Path(a.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(out, indent=1) + "\n")
-        print(f"wrote {path}")
+        write_json(a.json, out, indent=1)
     return 0
 
 

@@ -25,13 +25,13 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import load_line, machine, write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 TARGET_WALL_S = 15.0
@@ -116,14 +116,10 @@ def main(argv: list[str] | None = None) -> int:
     out = {"version": __version__, "command": " ".join(sys.argv), "target_wall_s": TARGET_WALL_S,
            "timings": timings, "fig_4_4": grid,
            "wall_s": round(time.perf_counter() - t_all, 1),
-           "load_average": {"start": list(load0), "end": list(os.getloadavg())},
-           "cpus": os.cpu_count()}
-    print(f"load average {load0[0]:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
+           **machine(load0)}
+    print(load_line(load0))
     if a.json:
-        path = Path(a.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(out, indent=1) + "\n")
-        print(f"wrote {path}")
+        write_json(a.json, out, indent=1)
     return 0
 
 

@@ -29,6 +29,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 TARGET_S = 1800.0
@@ -110,9 +111,7 @@ def main() -> int:
            "feasibility": source, "target_seconds": TARGET_S, "participants": rows,
            "command": "python " + " ".join(sys.argv)}
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(rec, indent=2) + "\n")
-        print(f"wrote {args.json}")
+        write_json(args.json, rec)
     return 0
 
 

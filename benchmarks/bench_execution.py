@@ -22,12 +22,12 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 PLANS = {
@@ -110,11 +110,7 @@ def main() -> int:
               f"(median trial {r['trial_wall_seconds_median']} s; load "
               f"{r['load_average'][0]:.1f})")
     if args.json is not None:
-        from taskcentric.fileio import atomic_write_text
-
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_text(args.json, json.dumps(out, indent=2) + "\n")
-        print(f"wrote {args.json}")
+        write_json(args.json, out)
     return 0
 
 

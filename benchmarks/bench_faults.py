@@ -26,7 +26,6 @@ Linux only (it reads /proc to find the workers).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import random
 import re
@@ -42,6 +41,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from _common import write_json
 from taskcentric import __version__
 
 STRAY_GRACE_S = 3.0  # how long a worker of a killed run may take to die
@@ -366,9 +366,7 @@ def main(argv: list[str] | None = None) -> int:
               f"{s['stray_workers']} stray workers (uninterrupted run "
               f"{s['uninterrupted_seconds']:.1f} s)")
     if a.json:
-        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(a.json).write_text(json.dumps(out, indent=1))
-        print(f"wrote {a.json}")
+        write_json(a.json, out, indent=1)
     return 0
 
 

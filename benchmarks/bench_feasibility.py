@@ -20,12 +20,12 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 POSE = (30.0, 20.0, 10.0, 40.0)  # a simulated (not tool-collision) pose of the domain
@@ -96,10 +96,7 @@ def main() -> None:
               f" wall (target < {TARGET_FEASIBLE_S} s), load {m[rule]['load_seconds']:.2f} s")
     print(f"load average {rec['load_average'][0]:.2f}")
     if args.json:
-        from taskcentric.fileio import atomic_write_text
-
-        atomic_write_text(args.json, json.dumps(rec, indent=2) + "\n")
-        print(f"wrote {args.json}")
+        write_json(args.json, rec)
 
 
 if __name__ == "__main__":

@@ -20,7 +20,6 @@ counts each command line they try.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import subprocess
@@ -40,6 +39,8 @@ from fuzz_harness import FAILURES, Tally, Workspace, check, work_seams  # noqa: 
 from fuzz_settings import fuzz_settings  # noqa: E402
 from hypothesis import given  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
+
+from _common import write_json  # noqa: E402
 
 # examples per suite in the full run: 14 command suites, 12 file suites, + fixed cases
 FULL_CLI = 420
@@ -107,10 +108,8 @@ def main(argv: list[str] | None = None) -> int:
         outputs = _outputs()
     seconds = time.perf_counter() - t0
     report = _report(tally, wall, seconds, outputs)
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(report, indent=2) + "\n")
     _print(tally, report)
-    print(f"wrote {args.json}")
+    write_json(args.json, report)
     if args.failures:
         Path(args.failures).parent.mkdir(parents=True, exist_ok=True)
         Path(args.failures).write_text(_markdown(tally, report))

@@ -29,7 +29,6 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import math  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
@@ -37,6 +36,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import load_line, machine, write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 ESTIMATORS = ("cop", "body_fit", "body_fit_fit", "body_fit_moments", "body_fit_moments_head",
@@ -184,21 +184,17 @@ def main(argv: list[str] | None = None) -> int:
         "sensitivity": sens,
         "synthesis": synth,
         "wall_s": wall,
-        "load_average": {"start": list(load0), "end": list(os.getloadavg())},
-        "cpus": os.cpu_count(),
+        **machine(load0),
     }
     for k, v in synth.items():
         print(f"mat synthesis, {k}: median {v['median_ms']:.2f} ms (cpu {v['cpu_median_ms']:.2f}"
               f" ms), p95 {v['p95_ms']:.2f} ms")
-    print(f"load average {load0[0]:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cpus")
+    print(load_line(load0))
     if a.png:
         example_png(people, a.seed, Path(a.png))
         print(f"wrote {a.png}")
     if a.json:
-        path = Path(a.json)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(out, indent=1) + "\n")
-        print(f"wrote {path}")
+        write_json(a.json, out, indent=1)
     return 0
 
 

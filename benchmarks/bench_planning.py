@@ -25,15 +25,14 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from functools import partial  # noqa: E402
 from importlib.metadata import version  # noqa: E402
-from pathlib import Path  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 from taskcentric.bedside import planning as P  # noqa: E402
 
@@ -136,8 +135,7 @@ def main(argv: list[str] | None = None) -> int:
             "domain_load_s": load_s, "summary": summary, "rows": rows,
             "command": "python benchmarks/bench_planning.py " + " ".join(argv or sys.argv[1:]),
         }  # fmt: skip
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+        write_json(args.json, out)
     return 0
 
 

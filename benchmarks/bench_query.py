@@ -21,7 +21,6 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse  # noqa: E402
 import gc  # noqa: E402
-import json  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
@@ -29,6 +28,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 
@@ -88,8 +88,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"lookup of {n} synthetic samples: median {r['median_ms']:.4f} ms, "
               f"p99 {r['p99_ms']:.4f} ms")
     if a.json:
-        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(a.json).write_text(json.dumps(out, indent=1))
+        write_json(a.json, out, indent=1)
     return 0
 
 

@@ -20,7 +20,6 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from concurrent.futures import ProcessPoolExecutor  # noqa: E402
@@ -28,6 +27,7 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 from taskcentric.toc import EFFORT_NAMES  # noqa: E402
 
@@ -85,11 +85,10 @@ def main(argv: list[str] | None = None) -> int:
     def write(summary: dict | None = None) -> None:
         # after every finished run, so an interrupted benchmark keeps what it measured
         if a.json:
-            Path(a.json).parent.mkdir(parents=True, exist_ok=True)
-            Path(a.json).write_text(json.dumps(
-                {"version": __version__, "command": " ".join(sys.argv),
-                 "wall_seconds": time.perf_counter() - t0, "finished": summary is not None,
-                 "summary": summary, "rows": rows}, indent=1))
+            write_json(a.json, {"version": __version__, "command": " ".join(sys.argv),
+                                "wall_seconds": time.perf_counter() - t0,
+                                "finished": summary is not None, "summary": summary,
+                                "rows": rows}, indent=1)
 
     if a.workers > 1:
         with ProcessPoolExecutor(a.workers) as ex:

@@ -23,11 +23,10 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-from pathlib import Path  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 from taskcentric.toc.api import evaluate, optimize  # noqa: E402
 
@@ -67,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     out = {"runs": rows, "version": __version__, "seed": args.seed,
            "python": sys.version.split()[0]}
     if args.json:
-        Path(args.json).write_text(json.dumps(out, indent=2))
+        write_json(args.json, out)
     return 0
 
 

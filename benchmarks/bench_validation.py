@@ -22,13 +22,13 @@ for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ[_v] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import statistics  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from importlib import resources  # noqa: E402
 from pathlib import Path  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 from taskcentric.fileio import read_yaml  # noqa: E402
 from taskcentric.schemas import model  # noqa: E402
@@ -103,8 +103,7 @@ def main(argv: list[str] | None = None) -> int:
         out = {"version": __version__, "repeats": args.repeats, "target_ms": TARGET_MS,
                "max_added_ms": worst["added_ms"], "rows": rows,
                "command": "python benchmarks/bench_validation.py " + " ".join(argv or sys.argv[1:])}
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2) + "\n")
+        write_json(args.json, out)
     return 0 if ok else 1
 
 

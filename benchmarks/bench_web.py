@@ -41,10 +41,10 @@ import platform  # noqa: E402
 import random  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from _common import write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 from taskcentric.bedside.web.protocol import unpack_frame  # noqa: E402
 from taskcentric.bedside.web.runner import BedsideRunner  # noqa: E402
@@ -335,8 +335,7 @@ def main(argv: list[str] | None = None) -> int:
                "machine": platform.machine(), "cpus": os.cpu_count(),
                "command": "python benchmarks/bench_web.py " + " ".join(argv or sys.argv[1:]),
                "targets": targets, **res}
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps(out, indent=2, default=float) + "\n")
+        write_json(args.json, out, default=float)
     return 0
 
 
