@@ -14,6 +14,7 @@ from taskcentric.dressing.body import (
     body_capsules,
     capsule_box_distance,
     segment_distance,
+    segment_distances,
     wheelchair_parts,
 )
 from taskcentric.dressing.cloth import ClothParams, build_scene, simulate_pull
@@ -38,6 +39,18 @@ def test_segment_distance_against_hand_computed_cases():
     # parallel, overlapping
     assert segment_distance(o, x, np.array([0.2, 0.1, 0]),
                             np.array([0.8, 0.1, 0])) == pytest.approx(0.1)
+
+
+def test_batched_segment_distances_match_the_scalar_ones_with_point_segments():
+    rng = np.random.default_rng(3)
+    a0, a1, b0, b1 = (rng.normal(size=(400, 3)) for _ in range(4))
+    a1[:50] = a0[:50]  # a point and a segment
+    b1[50:100] = b0[50:100]  # a segment and a point
+    a1[100:120], b1[100:120] = a0[100:120], b0[100:120]  # two points
+    b1[120:140] = b0[120:140] + 2.0 * (a1[120:140] - a0[120:140])  # parallel
+    got = segment_distances(a0, a1, b0, b1)
+    want = [segment_distance(*v) for v in zip(a0, a1, b0, b1, strict=True)]
+    np.testing.assert_allclose(got, want, atol=1e-9)
 
 
 def test_capsule_box_distance_sign():

@@ -178,6 +178,34 @@ def segment_distance(a0: NDArray, a1: NDArray, b0: NDArray, b1: NDArray) -> floa
     return float(np.linalg.norm(a0 + d1 * s - (b0 + d2 * t)))
 
 
+def segment_distances(a0: NDArray, a1: NDArray, b0: NDArray, b1: NDArray
+                      ) -> NDArray[np.float64]:
+    """Shortest distances [m] between segments a0-a1 and b0-b1, broadcast over leading
+    axes (..., 3): the batched :func:`segment_distance` (a segment may be a point)."""
+    d1, d2, r = a1 - a0, b1 - b0, a0 - b0
+    a = np.einsum("...i,...i", d1, d1)
+    e = np.einsum("...i,...i", d2, d2)
+    f = np.einsum("...i,...i", d2, r)
+    c = np.einsum("...i,...i", d1, r)
+    b = np.einsum("...i,...i", d1, d2)
+    a_s = np.maximum(a, 1e-12)
+    e_s = np.maximum(e, 1e-12)
+    den = a * e - b * b
+    s = np.where(den > 1e-12, np.clip((b * f - c * e) / np.where(den > 1e-12, den, 1.0), 0, 1),
+                 0.0)
+    t = (b * s + f) / e_s
+    lo, hi = t < 0.0, t > 1.0
+    s = np.where(lo, np.clip(-c / a_s, 0, 1), np.where(hi, np.clip((b - c) / a_s, 0, 1), s))
+    t = np.clip(t, 0.0, 1.0)
+    # degenerate segments (points)
+    pa, pb = a < 1e-12, e < 1e-12
+    s = np.where(pa, 0.0, s)
+    t = np.where(pa & ~pb, np.clip(f / e_s, 0, 1), t)
+    s = np.where(pb & ~pa, np.clip(-c / a_s, 0, 1), s)
+    t = np.where(pb, 0.0, t)
+    return np.linalg.norm(a0 + d1 * s[..., None] - (b0 + d2 * t[..., None]), axis=-1)
+
+
 def _point_box_distance(p: NDArray, box: Box) -> float:
     q = np.abs(p - np.asarray(box.centre)) - np.asarray(box.half)
     outside = np.linalg.norm(np.maximum(q, 0.0))

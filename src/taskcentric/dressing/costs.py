@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric.dressing.arm import DOF_NAMES, TAPER_PIECES, ArmDimensions
-from taskcentric.dressing.body import body_capsules, wheelchair_parts
+from taskcentric.dressing.body import body_capsules, segment_distances, wheelchair_parts
 from taskcentric.dressing.garment import GownSpec
 
 FloatArray = NDArray[np.float64]
@@ -169,26 +169,7 @@ def rom_penalty_batch(rom, side: str, q_deg: FloatArray, tol: float = 1e-9) -> F
 
 
 # ---------------------------------------------------------------------- self-collision
-def _seg_dist(a0: FloatArray, a1: FloatArray, b0: FloatArray, b1: FloatArray) -> FloatArray:
-    """Shortest distances between segments, batched over leading axes (..., 3)."""
-    d1, d2, r = a1 - a0, b1 - b0, a0 - b0
-    a = np.einsum("...i,...i", d1, d1)
-    e = np.einsum("...i,...i", d2, d2)
-    f = np.einsum("...i,...i", d2, r)
-    c = np.einsum("...i,...i", d1, r)
-    b = np.einsum("...i,...i", d1, d2)
-    den = a * e - b * b
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s = np.where(den > 1e-12, np.clip((b * f - c * e) / den, 0.0, 1.0), 0.0)
-        t = np.where(e > 1e-12, (b * s + f) / e, 0.0)
-        s_lo = np.where(a > 1e-12, np.clip(-c / a, 0.0, 1.0), 0.0)
-        s_hi = np.where(a > 1e-12, np.clip((b - c) / a, 0.0, 1.0), 0.0)
-    s = np.where(t < 0.0, s_lo, np.where(t > 1.0, s_hi, s))
-    t = np.clip(t, 0.0, 1.0)
-    return np.linalg.norm(a0 + d1 * s[..., None] - (b0 + d2 * t[..., None]), axis=-1)
-
-
-def _arm_capsules(dims: ArmDimensions, q_deg: FloatArray, side: str, shoulder: FloatArray
+def arm_capsules(dims: ArmDimensions, q_deg: FloatArray, side: str, shoulder: FloatArray
                   ) -> tuple[FloatArray, FloatArray, FloatArray, list[str]]:
     """The arm's capsules as in :func:`taskcentric.dressing.arm.pose_arm`: ends ``(n, c, 3)``
     twice, radii ``(c,)`` and segment names."""
@@ -216,7 +197,7 @@ def self_collision_depth(participant, side: str, q_deg: FloatArray, *,
     ``(n,)`` (0 when free): batched :func:`taskcentric.dressing.body.arm_self_collision`
     (same parts, same skipped pairs, the same sampled capsule-box distance)."""
     q = np.atleast_2d(np.asarray(q_deg, float))
-    a0, a1, ar, segs = _arm_capsules(participant.arms[side], q, side,
+    a0, a1, ar, segs = arm_capsules(participant.arms[side], q, side,
                                      participant.shoulder(side))
     parts = body_capsules(participant)
     b0 = np.array([p.p0 for p in parts])
@@ -228,7 +209,7 @@ def self_collision_depth(participant, side: str, q_deg: FloatArray, *,
         for j, p in enumerate(parts):
             if s == "upper_arm" and p.segment in (f"scapula_{side}", "spine"):
                 allowed[i, j] = False
-    d = _seg_dist(a0[:, :, None], a1[:, :, None], b0[None, None], b1[None, None])
+    d = segment_distances(a0[:, :, None], a1[:, :, None], b0[None, None], b1[None, None])
     pen = -(d - ar[None, :, None] - br[None, None, :])
     depth = np.where(allowed[None], pen, -np.inf).max(axis=(1, 2))
     if include_wheelchair:

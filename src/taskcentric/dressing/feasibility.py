@@ -41,8 +41,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
-from taskcentric.dressing.arm import DOF_BOUNDS_DEG, DOF_NAMES, TAPER_PIECES
+from taskcentric.dressing.arm import DOF_BOUNDS_DEG, DOF_NAMES
+from taskcentric.dressing.body import segment_distances
 from taskcentric.dressing.cloth import ClothParams
+from taskcentric.dressing.costs import arm_capsules, arm_directions
 from taskcentric.dressing.garment import GownSpec
 from taskcentric.dressing.policy import DEFAULT_OFFSET
 
@@ -160,29 +162,8 @@ def run_task(task: Mapping[str, Any]) -> dict:
 def arm_directions_batch(q_deg: NDArray[np.float64], side: str = SIDE
                          ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Unit directions (n, 3) of the upper arm and the forearm for poses ``q_deg`` (n, 4)
-    [deg]; the vectorised :func:`taskcentric.dressing.arm.arm_directions`."""
-    q = np.radians(np.atleast_2d(np.asarray(q_deg, float)))
-    c0, s0 = np.cos(-q[:, 0]), np.sin(-q[:, 0])
-    c1, s1 = np.cos(-q[:, 1]), np.sin(-q[:, 1])
-    c2, s2 = np.cos(q[:, 2]), np.sin(q[:, 2])
-    n = len(q)
-    Rx = np.zeros((n, 3, 3))
-    Rx[:, 0, 0] = 1
-    Rx[:, 1, 1], Rx[:, 1, 2], Rx[:, 2, 1], Rx[:, 2, 2] = c0, -s0, s0, c0
-    Rz = np.zeros((n, 3, 3))
-    Rz[:, 2, 2] = 1
-    Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1] = c1, -s1, s1, c1
-    Ry = np.zeros((n, 3, 3))
-    Ry[:, 1, 1] = 1
-    Ry[:, 0, 0], Ry[:, 0, 2], Ry[:, 2, 0], Ry[:, 2, 2] = c2, s2, -s2, c2
-    R = Rx @ Rz @ Ry
-    ua = R[:, :, 1]
-    fa_local = np.stack([np.sin(q[:, 3]), np.cos(q[:, 3]), np.zeros(n)], axis=1)
-    fa = np.einsum("nij,nj->ni", R, fa_local)
-    if side == "right":  # mirror through the sagittal plane
-        ua = ua * np.array([1.0, -1.0, 1.0])
-        fa = fa * np.array([1.0, -1.0, 1.0])
-    return ua, fa
+    [deg] (:func:`taskcentric.dressing.costs.arm_directions`, the right arm by default)."""
+    return arm_directions(q_deg, side)
 
 
 def forearm_elevation_deg(q_deg: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -201,34 +182,6 @@ def pose_features(q_deg: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 # ---------------------------------------------------------------------- self-collision
-def _seg_dist(a0: NDArray, a1: NDArray, b0: NDArray, b1: NDArray) -> NDArray[np.float64]:
-    """Shortest distances [m] between segments a0-a1 and b0-b1, broadcast over leading
-    axes (..., 3); the batched :func:`taskcentric.dressing.body.segment_distance`."""
-    d1, d2, r = a1 - a0, b1 - b0, a0 - b0
-    a = np.einsum("...i,...i", d1, d1)
-    e = np.einsum("...i,...i", d2, d2)
-    f = np.einsum("...i,...i", d2, r)
-    c = np.einsum("...i,...i", d1, r)
-    b = np.einsum("...i,...i", d1, d2)
-    a_s = np.maximum(a, 1e-12)
-    e_s = np.maximum(e, 1e-12)
-    den = a * e - b * b
-    s = np.where(den > 1e-12, np.clip((b * f - c * e) / np.where(den > 1e-12, den, 1.0), 0, 1),
-                 0.0)
-    t = (b * s + f) / e_s
-    lo, hi = t < 0.0, t > 1.0
-    s = np.where(lo, np.clip(-c / a_s, 0, 1), np.where(hi, np.clip((b - c) / a_s, 0, 1), s))
-    t = np.clip(t, 0.0, 1.0)
-    # degenerate segments (points)
-    pa, pb = a < 1e-12, e < 1e-12
-    s = np.where(pa, 0.0, s)
-    t = np.where(pa & ~pb, np.clip(f / e_s, 0, 1), t)
-    s = np.where(pb & ~pa, np.clip(-c / a_s, 0, 1), s)
-    t = np.where(pb, 0.0, t)
-    diff = a0 + d1 * s[..., None] - (b0 + d2 * t[..., None])
-    return np.linalg.norm(diff, axis=-1)
-
-
 class _Collider:
     """The body's capsules and the wheelchair's boxes of one participant, as arrays."""
 
@@ -259,29 +212,8 @@ class _Collider:
     def arm_capsules(self, q_deg: NDArray) -> tuple[NDArray, NDArray, NDArray, list[str]]:
         """Arm capsule end points (n, k, 3) x 2, radii (k,) and segments, without the upper
         arm's first piece (as arm_self_collision skips it)."""
-        d = self.dims
-        ua, fa = arm_directions_batch(q_deg, self.side)
-        sh = self.shoulder[None, :]
-        el = sh + d.upper_arm_length * ua
-        wr = el + d.forearm_length * fa
-        fi = wr + d.hand_length * fa
-        p0, p1, rad, seg = [], [], [], []
-        n = TAPER_PIECES
-        for (a, b, r0, r1, name) in ((sh, el, *d.upper_arm_radii, "upper_arm"),
-                                     (el, wr, *d.forearm_radii, "forearm"),
-                                     (wr, fi, d.forearm_radii[1], d.fist_radius, "hand")):
-            for k in range(n):
-                if name == "upper_arm" and k == 0:
-                    continue
-                p0.append(a + (b - a) * (k / n))
-                p1.append(a + (b - a) * ((k + 1) / n))
-                rad.append(r0 + (r1 - r0) * ((k + 0.5) / n))
-                seg.append(name)
-        p0.append(fi)
-        p1.append(fi)
-        rad.append(d.fist_radius)
-        seg.append("fist")
-        return np.stack(p0, 1), np.stack(p1, 1), np.array(rad), seg
+        a0, a1, rad, seg = arm_capsules(self.dims, q_deg, self.side, self.shoulder)
+        return a0[:, 1:], a1[:, 1:], rad[1:], seg[1:]
 
     def collides(self, q_deg: NDArray[np.float64], samples: int = 9) -> NDArray[np.bool_]:
         """True where the posed arm passes into the body or the wheelchair (n,).
@@ -310,7 +242,8 @@ class _Collider:
         cand = coarse[:, gi, :] & ~skip[None]
         ii, kk, jj = np.nonzero(cand)
         if len(ii):
-            d = _seg_dist(a0[ii, kk], a1[ii, kk], self.b0[jj], self.b1[jj]) - ar[kk] - self.br[jj]
+            d = (segment_distances(a0[ii, kk], a1[ii, kk], self.b0[jj], self.b1[jj])
+                 - ar[kk] - self.br[jj])
             np.logical_or.at(hit, ii[d < -self.margin], True)
         if len(self.box_c):
             qm = np.abs(gm[:, :, None, :] - self.box_c) - self.box_h  # (n,g,b,3)
