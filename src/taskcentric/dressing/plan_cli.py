@@ -47,7 +47,7 @@ def add_plan_parser(sub: Any) -> None:
     p.add_argument("--validation-trials", type=ca.int_in(0, 200, "a trial count"), default=None,
                    metavar="N", help="cloth-simulation trials per candidate pose before the "
                    "plan is written (the first without arm motion; 0: no validation; default: "
-                   "the budget's, 8 for paper, 1 for quick)")
+                   "the budget's, 12 for paper, 1 for quick)")
     p.add_argument("--validation-candidates", type=ca.int_in(1, 50, "a candidate count"),
                    default=None, metavar="M", help="poses tried per subtask (default: the "
                    "budget's, 6 for paper)")

@@ -39,9 +39,10 @@ from taskcentric.provenance import source_commit
 
 ARM_MOTION_DEG = 5.0
 """The issue's involuntary arm motion during execution [deg]."""
-METHOD = 2
+METHOD = 3
 """The study's method (1: plans unchecked; 2: plans validated in cloth simulation, rings
-around a bent elbow counted): a folder written by another is refused, not mixed."""
+around a bent elbow counted; 3: feasibility labels on the execution's 24-point mesh, 12
+validation trials): a folder written by another is refused, not mixed."""
 PARTICIPANT_COLUMNS = ("participant", "sleeves", "sequence", "plan_seconds", "cloth_success",
                        "execution_success_rate", "trials", "max_force_n", "stops", "reach_min",
                        "feasible", "validated")

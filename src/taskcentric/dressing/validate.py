@@ -77,7 +77,7 @@ class ValidationSettings:
         max_sequences: subtask sequences tried, best total first.
     """
 
-    trials: int = 8
+    trials: int = 12
     arm_motion_deg: float = 5.0
     candidates: int = 6
     max_sequences: int = 3
