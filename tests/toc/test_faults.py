@@ -27,6 +27,10 @@ goals:
 
 @pytest.fixture(scope="module")
 def bench():
+    # as `python benchmarks/bench_faults.py` runs it: its folder (benchmarks/_common.py) on
+    # the import path
+    if str(BENCH.parent) not in sys.path:
+        sys.path.insert(0, str(BENCH.parent))
     spec = importlib.util.spec_from_file_location("bench_faults", BENCH)
     mod = importlib.util.module_from_spec(spec)
     sys.modules["bench_faults"] = mod  # dataclasses look their module up

@@ -53,9 +53,10 @@ SIDE = "right"
 LABEL_PARAMS = ClothParams()
 """The labelling cloth: the default 24-point mesh, the one ``dressing plan``'s validation
 and ``dressing simulate`` run (about 5 s CPU per whole-arm pull). Labels made on a coarser
-16-point mesh (unit version 1) disagreed with the 24-point mesh on 9 % of whole-arm
-held-out poses, nearly all spurious upper-arm snags of the coarse mesh; the classifier
-learnt from them scored 89 % against their own held-out labels."""
+16-point mesh (unit version 1) disagreed with the 24-point mesh on 10 % of the whole-arm
+held-out poses, most of them upper-arm snags of the coarse mesh; the classifier learnt
+from them scored 89.3 % against their own held-out labels and 94.0 % against the 24-point
+ones (``docs/dressing/feasibility/README.md``)."""
 COARSE_PARAMS = ClothParams(n_around=16, spacing=0.03)
 """The flip study's coarser mesh: 16 points around, 3 cm rings."""
 UNIT_VERSION = "feasibility-unit/2"
