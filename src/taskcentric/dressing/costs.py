@@ -170,7 +170,7 @@ def rom_penalty_batch(rom, side: str, q_deg: FloatArray, tol: float = 1e-9) -> F
 
 # ---------------------------------------------------------------------- self-collision
 def arm_capsules(dims: ArmDimensions, q_deg: FloatArray, side: str, shoulder: FloatArray
-                  ) -> tuple[FloatArray, FloatArray, FloatArray, list[str]]:
+                 ) -> tuple[FloatArray, FloatArray, FloatArray, list[str]]:
     """The arm's capsules as in :func:`taskcentric.dressing.arm.pose_arm`: ends ``(n, c, 3)``
     twice, radii ``(c,)`` and segment names."""
     p = arm_points(dims, q_deg, side, shoulder)
@@ -198,7 +198,7 @@ def self_collision_depth(participant, side: str, q_deg: FloatArray, *,
     (same parts, same skipped pairs, the same sampled capsule-box distance)."""
     q = np.atleast_2d(np.asarray(q_deg, float))
     a0, a1, ar, segs = arm_capsules(participant.arms[side], q, side,
-                                     participant.shoulder(side))
+                                    participant.shoulder(side))
     parts = body_capsules(participant)
     b0 = np.array([p.p0 for p in parts])
     b1 = np.array([p.p1 for p in parts])

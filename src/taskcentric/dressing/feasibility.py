@@ -45,18 +45,20 @@ from taskcentric.dressing.arm import DOF_BOUNDS_DEG, DOF_NAMES
 from taskcentric.dressing.body import segment_distances
 from taskcentric.dressing.cloth import ClothParams
 from taskcentric.dressing.costs import arm_capsules, arm_directions
+from taskcentric.dressing.costs import forearm_elevation_deg as costs_forearm_elevation_deg
 from taskcentric.dressing.garment import GownSpec
 from taskcentric.dressing.policy import DEFAULT_OFFSET
 
 PARTICIPANT = "male_50th"
 SIDE = "right"
 LABEL_PARAMS = ClothParams()
-"""The labelling cloth: the default 24-point mesh, the one ``dressing plan``'s validation
-and ``dressing simulate`` run (about 5 s CPU per whole-arm pull). Labels made on a coarser
-16-point mesh (unit version 1) disagreed with the 24-point mesh on 10 % of the whole-arm
-held-out poses, most of them upper-arm snags of the coarse mesh; the classifier learnt
-from them scored 89.3 % against their own held-out labels and 94.0 % against the 24-point
-ones (``docs/dressing/feasibility/README.md``)."""
+"""The labelling cloth: the default 24-point mesh, the one ``dressing plan``'s
+validation and ``dressing simulate`` run (6.0 s CPU per whole-arm pull, the shipped
+campaign's median). Labels made on a coarser 16-point mesh (unit version 1) disagreed
+with the 24-point mesh on 10 % of the whole-arm held-out poses, most of them upper-arm
+snags of the coarse mesh; the classifier learnt from them scored 89.3 % against their
+own held-out labels and 94.0 % against the 24-point ones
+(``docs/dressing/feasibility/README.md``)."""
 COARSE_PARAMS = ClothParams(n_around=16, spacing=0.03)
 """The flip study's coarser mesh: 16 points around, 3 cm rings."""
 UNIT_VERSION = "feasibility-unit/2"
@@ -169,9 +171,8 @@ def arm_directions_batch(q_deg: NDArray[np.float64], side: str = SIDE
 
 def forearm_elevation_deg(q_deg: NDArray[np.float64]) -> NDArray[np.float64]:
     """The forearm's angle above the horizontal [deg] of poses (n, 4) (the same on both
-    arms: the mirror keeps ``z``)."""
-    _, fa = arm_directions_batch(q_deg)
-    return np.degrees(np.arcsin(np.clip(fa[:, 2], -1.0, 1.0)))
+    arms: the mirror keeps ``z``; :func:`taskcentric.dressing.costs.forearm_elevation_deg`)."""
+    return costs_forearm_elevation_deg(q_deg, SIDE)
 
 
 def pose_features(q_deg: NDArray[np.float64]) -> NDArray[np.float64]:
