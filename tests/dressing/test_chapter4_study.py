@@ -51,6 +51,25 @@ def test_the_quick_study_writes_every_output(study):
     # which code computed each participant
     assert json.loads((out / "plans/participant3/result.json").read_text())["commit"]
     assert "Computed at: participant3: `" in report
+    assert "Partial study" not in report
+    # both held-out sets of the shipped campaign, each measured by the study
+    assert set(feas["held_out_sets"]) == {"test", "test2"}
+    assert "two sets" in report
+
+
+@pytest.mark.slow
+def test_a_report_with_participants_left_says_it_is_partial(study):
+    from taskcentric.dressing.study import StudyResult, report
+
+    out, _ = study
+    feas = json.loads((out / "feasibility.json").read_text())
+    row = json.loads((out / "plans/participant3/result.json").read_text())
+    res = StudyResult(out, [row], feas, {}, 1.0, 1, ("participant5", "participant6"))
+    text = report(res, budget="quick", seed=0, command="", trials=2)
+    assert "Partial study: 1 of 3 participants" in text and "participant5, participant6" in text
+    full = report(StudyResult(out, [row], feas, {}, 1.0, 1), budget="quick", seed=0,
+                  command="", trials=2)
+    assert "Partial study" not in full
 
 
 @pytest.mark.slow

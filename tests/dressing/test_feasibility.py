@@ -243,7 +243,8 @@ def test_cli_quick_with_a_fake_unit(tmp_path, monkeypatch, capsys):
             "version", "class_balance"} <= set(rep)
     assert (out / "feasibility.png").stat().st_size > 1000
     rows = list(csv.DictReader(open(tmp_path / "ship" / F.DATA_CSV)))
-    assert {r["split"] for r in rows} == {"train", "test", "flip"}
+    assert {r["split"] for r in rows} == {"train", "test", "test2", "flip"}
+    assert set(rep["rules"]["learned"]["whole"]["test_sets"]) == {"test", "test2"}
     assert tuple(rows[0]) == F.CSV_COLUMNS
     meta = json.loads((tmp_path / "ship" / F.DATA_META).read_text())
     model = F.load_feasibility(tmp_path / "ship" / F.DATA_CSV)

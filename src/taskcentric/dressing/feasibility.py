@@ -162,13 +162,6 @@ def run_task(task: Mapping[str, Any]) -> dict:
 
 
 # ---------------------------------------------------------------------- kinematics
-def arm_directions_batch(q_deg: NDArray[np.float64], side: str = SIDE
-                         ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Unit directions (n, 3) of the upper arm and the forearm for poses ``q_deg`` (n, 4)
-    [deg] (:func:`taskcentric.dressing.costs.arm_directions`, the right arm by default)."""
-    return arm_directions(q_deg, side)
-
-
 def forearm_elevation_deg(q_deg: NDArray[np.float64]) -> NDArray[np.float64]:
     """The forearm's angle above the horizontal [deg] of poses (n, 4) (the same on both
     arms: the mirror keeps ``z``; :func:`taskcentric.dressing.costs.forearm_elevation_deg`)."""
@@ -177,9 +170,10 @@ def forearm_elevation_deg(q_deg: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def pose_features(q_deg: NDArray[np.float64]) -> NDArray[np.float64]:
     """The learned classifier's features (n, 10): the four angles / 100 deg, the unit
-    directions of the upper arm and the forearm (right arm, person frame)."""
+    directions of the upper arm and the forearm (right arm, person frame;
+    :func:`taskcentric.dressing.costs.arm_directions`)."""
     q = np.atleast_2d(np.asarray(q_deg, float))
-    ua, fa = arm_directions_batch(q)
+    ua, fa = arm_directions(q, SIDE)
     return np.hstack([q / 100.0, ua, fa])
 
 
@@ -718,8 +712,14 @@ def read_labels(path: Path) -> list[dict]:
     return rows
 
 
-def labelled_set(rows: Sequence[Mapping], split: str) -> LabelledSet:
-    sel = [r for r in rows if r["split"] == split and r.get("variant", "label") == "label"]
+HELD_OUT_SPLITS = ("test", "test2")
+"""The shipped CSV's held-out splits: the campaign's first set and its second."""
+
+
+def labelled_set(rows: Sequence[Mapping], split: str | Sequence[str]) -> LabelledSet:
+    """The labelling run's rows of ``split`` (a name, or several pooled)."""
+    want = (split,) if isinstance(split, str) else tuple(split)
+    sel = [r for r in rows if r["split"] in want and r.get("variant", "label") == "label"]
     q = np.array([[r[n] for n in DOF_NAMES] for r in sel], float).reshape(-1, 4)
     return LabelledSet(q, np.array([bool(r["forearm_ok"]) for r in sel], bool),
                        np.array([bool(r["whole_ok"]) for r in sel], bool))

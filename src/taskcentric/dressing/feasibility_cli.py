@@ -27,7 +27,7 @@ def add_parser(sub: Any) -> None:
     f = sub.add_parser("feasibility", help="cloth simulations over arm poses: the policy's "
                        "feasibility space, its classifiers and label-flip study")
     f.add_argument("--budget", required=True, choices=tuple(BUDGETS),
-                   help="quick (CI, ~16 simulations) or paper (~1,800)")
+                   help="quick (CI, ~18 simulations) or paper (~1,400)")
     where = f.add_mutually_exclusive_group()
     where.add_argument("--workers", type=ca.int_in(1, 256, "a worker count"), default=1,
                        help="local worker processes (1..256)")
@@ -110,7 +110,8 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
         wrote += [str(p) for p in fs.ship(store, result, rep)]
     lr = rep["rules"]
     print(f"{rep['simulations']} simulations ({rep['counts']['new_this_run']} new); learned "
-          f"classifier {rep['classifier']}: held-out accuracy forearm "
+          f"classifier {rep['classifier']}: held-out accuracy ({rep['counts']['test']} poses) "
+          f"forearm "
           f"{_pct(lr['learned']['forearm']['test_accuracy'])}, whole "
           f"{_pct(lr['learned']['whole']['test_accuracy'])}; radius rule forearm "
           f"{_pct(lr['radius']['forearm']['test_accuracy'])}, whole "

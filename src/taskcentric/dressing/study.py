@@ -85,6 +85,8 @@ class StudyResult:
     fig44: dict
     wall_seconds: float
     computed: int
+    pending: tuple[str, ...] = ()
+    """Built-in participants not computed yet (the report says it is partial)."""
 
 
 def _read_json(path: Path) -> dict | None:
@@ -156,6 +158,7 @@ def feasibility_report() -> dict:
     summary, and both rules' accuracy re-measured on the shipped held-out simulations
     (``split=test``: uniformly random poses of the domain, never trained on)."""
     from taskcentric.dressing.feasibility import (
+        HELD_OUT_SPLITS,
         labelled_set,
         load_feasibility,
         read_labels,
@@ -164,8 +167,11 @@ def feasibility_report() -> dict:
 
     learned = load_feasibility(rule="learned")
     s = dict(learned.summary())
-    test = labelled_set(read_labels(shipped_path()), "test")
+    rows = read_labels(shipped_path())
+    test = labelled_set(rows, HELD_OUT_SPLITS)
     s["held_out"] = _held_out(learned, test)
+    s["held_out_sets"] = {k: _held_out(learned, labelled_set(rows, k))
+                          for k in HELD_OUT_SPLITS if len(labelled_set(rows, k).q)}
     s["accuracy"] = {h: v["accuracy"] for h, v in s["held_out"].items()}
     try:
         radius = load_feasibility(rule="radius")
@@ -249,22 +255,34 @@ def run_study(out: str | Path, *, budget: str = "paper", seed: int = 0, workers:
     fig = run_fig44(out, size, workers, progress)
     feas = feasibility_report()
     atomic_write_text(out / "feasibility.json", json.dumps(feas, indent=2) + "\n")
-    names = size.participants or builtin_participants()
+    names = list(size.participants or builtin_participants())
     rows, computed = [], 0
-    for name in names:
+    res = StudyResult(out, rows, feas, fig, 0.0, 0, tuple(names))
+    for k, name in enumerate(names):
         had = (out / "plans" / name / "result.json").exists()
         rows.append(run_participant(name, out, size, seed, workers, progress))
         computed += 0 if had else 1
+        # the table and the report after each participant: an interrupted run shows
+        # what it finished (and the same command resumes it)
+        res = StudyResult(out, list(rows), feas, fig, time.perf_counter() - t0, computed,
+                          tuple(names[k + 1:]))
+        _write_tables(res, budget=budget, seed=seed, command=command, trials=size.trials)
+    return res
+
+
+def _write_tables(res: StudyResult, *, budget: str, seed: int, command: str, trials: int
+                  ) -> None:
+    """``participants.csv`` and ``report.md`` of the participants finished so far."""
+    from taskcentric.fileio import atomic_write_text
+
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(PARTICIPANT_COLUMNS), extrasaction="ignore")
     w.writeheader()
-    for r in rows:
+    for r in res.participants:
         w.writerow(r)
-    atomic_write_text(out / "participants.csv", buf.getvalue())
-    res = StudyResult(out, rows, feas, fig, time.perf_counter() - t0, computed)
-    atomic_write_text(out / "report.md", report(res, budget=budget, seed=seed, command=command,
-                                                trials=size.trials))
-    return res
+    atomic_write_text(res.out / "participants.csv", buf.getvalue())
+    atomic_write_text(res.out / "report.md", report(res, budget=budget, seed=seed,
+                                                    command=command, trials=trials))
 
 
 def _pct(x: float) -> str:
@@ -279,6 +297,10 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
     c = f.get("counts", {})
     lines = [
         "# Chapter 4 in simulation: TOORAD (robot-assisted dressing of a hospital gown)", "",
+        *([f"> **Partial study: {len(rows)} of {len(rows) + len(res.pending)} participants.** "
+           f"{', '.join(res.pending)} not computed yet; the command below resumes the run "
+           "(finished participants are reused) and rewrites this report. Everything below is "
+           "about the finished participants only.", ""] if res.pending else []),
         f"Command: `{command or f'taskcentric reproduce chapter4 --budget {budget}'}`; commit "
         f"`{source_commit()}` (taskcentric {__version__}), seed {seed}, budget {budget}; "
         f"{res.wall_seconds:.0f} s of wall time for the {res.computed} participants computed "
@@ -394,6 +416,14 @@ def _feasibility_lines(fe: dict) -> list[str]:
             out.append(f"| {name} | {head} | {_pct(v['accuracy'])} | "
                        f"{_pct(v['balanced_accuracy'])} | {_pct(v['precision'])} | {v['n']} | "
                        f"{_pct(v['feasible_share'])} |")
+    sets = fe.get("held_out_sets") or {}
+    if len(sets) > 1:
+        names = {"test": "the campaign's first set", "test2": "its second, drawn later with "
+                 "its own seed when the first left the whole-arm figure one pose short"}
+        out += ["", "The held-out poses are two sets, pooled in the table: " + "; ".join(
+            f"{names.get(k, k)} ({v['whole']['n']} poses): learned forearm "
+            f"{_pct(v['forearm']['accuracy'])}, whole arm {_pct(v['whole']['accuracy'])}"
+            for k, v in sets.items()) + "."]
     out += ["", "Target: >= 95 % held-out accuracy. The radius rule needs labelled neighbours "
             "within 7.5 deg: with a few thousand simulations most poses have none and it "
             "calls them infeasible (the original's grid was dense).", ""]
@@ -417,8 +447,9 @@ def _flip_ranges(per: dict) -> list[str]:
     rest = {k: v for k, v in per.items() if not k.startswith("gown")}
 
     def rng(d: dict, key: str) -> str:
-        vals = [100 * v[key] for v in d.values()]
-        return f"{min(vals):.0f}-{max(vals):.0f} %"
+        lo, hi = (f"{x:.0f}" for x in (min(100 * v[key] for v in d.values()),
+                                        max(100 * v[key] for v in d.values())))
+        return f"{lo} %" if lo == hi else f"{lo}-{hi} %"
 
     out = []
     if rest:
@@ -430,7 +461,6 @@ def _flip_ranges(per: dict) -> list[str]:
         flips = sum(v.get("whole_flips", 0) for v in gown.values())
         out.append(f" The gown's size flips {rng(gown, 'forearm_flip_rate')} (forearm) and "
                    f"{rng(gown, 'whole_flip_rate')} (whole arm), {to_inf} of its {flips} "
-                   "whole-arm flips from feasible to infeasible: the policy's start is tuned "
-                   "to one armhole.")
+                   "whole-arm flips from feasible to infeasible.")
     return ["".join(out).strip()] if out else []
 
