@@ -79,6 +79,7 @@ def test_a_rerun_reuses_the_folder_and_other_settings_are_refused(study, capsys)
     assert main(["reproduce", "chapter4", "--budget", "quick", "--workers", "2",
                  "--out", str(out)]) == 0
     assert time.perf_counter() - t0 < max(20.0, first / 3)
+    assert "every participant's result is reused" in (out / "report.md").read_text()
     capsys.readouterr()
     assert main(["reproduce", "chapter4", "--budget", "quick", "--seed", "7",
                  "--out", str(out)]) == 2

@@ -303,7 +303,7 @@ def report(res: StudyResult, *, budget: str, seed: int, command: str, trials: in
            "about the finished participants only.", ""] if res.pending else []),
         f"Command: `{command or f'taskcentric reproduce chapter4 --budget {budget}'}`; commit "
         f"`{source_commit()}` (taskcentric {__version__}), seed {seed}, budget {budget}; "
-        (f"{res.wall_seconds:.0f} s of wall time for the {res.computed} participant(s) "
+        + (f"{res.wall_seconds:.0f} s of wall time for the {res.computed} participant(s) "
          "computed in this run (results of earlier runs of the same folder are reused)."
          if res.computed else "every participant's result is reused from earlier runs of the "
          "same folder (the last section names the commit that computed each); this run "
