@@ -2,11 +2,40 @@
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 
 
+def _rebuild(cls: type, args: tuple, kwargs: dict) -> TaskcentricError:
+    return cls(*args, **kwargs)
+
+
 class TaskcentricError(Exception):
-    """Base of every error taskcentric raises for a user's input or environment."""
+    """Base of every error taskcentric raises for a user's input or environment.
+
+    Picklable with the arguments it was made from (a subclass's ``__init__`` may take
+    others than the message), so an error raised in a worker process (local processes,
+    a Dask cluster) reaches the caller as itself, its message whole."""
+
+    def __init_subclass__(cls, **kw: object) -> None:
+        # record the outermost __init__'s arguments (not by __new__: OSError's __new__
+        # would take them as errno and strerror and then ignore __init__'s message)
+        super().__init_subclass__(**kw)
+        init = cls.__dict__.get("__init__")
+        if init is None:
+            return
+
+        @functools.wraps(init)
+        def recording_init(self, *args: object, **kwargs: object) -> None:
+            if "_made_from" not in self.__dict__:
+                self._made_from = (args, kwargs)
+            init(self, *args, **kwargs)
+
+        cls.__init__ = recording_init  # type: ignore[method-assign]
+
+    def __reduce__(self):  # type: ignore[override]
+        args, kwargs = getattr(self, "_made_from", (self.args, {}))
+        return (_rebuild, (type(self), args, kwargs), self.__dict__)
 
 
 class InvalidInputError(TaskcentricError, ValueError):

@@ -371,3 +371,23 @@ def test_apply_and_holds_agree_with_the_up_simulator(domain: P.Domain, simulator
                 assert P.holds(g.post, state)
             else:
                 assert P.unmet(g.pre, state)
+
+
+def _last_step(task: str) -> tuple[str, ...]:
+    return P.plan(P.INITIAL_STATE, task, "autobed").actions[-1].args
+
+
+def test_planners_running_at_once_in_one_folder_keep_their_own_files(tmp_path, monkeypatch):
+    """Fast Downward's translator writes ``output.sas`` in the working folder unless told
+    otherwise: two plans at once in one folder (two test workers, a sweep's processes)
+    then read each other's. Each plan must be its own task's."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    monkeypatch.chdir(tmp_path)
+    tasks = list(P.MENU_TASKS.values())[:4] * 4
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=4, mp_context=ctx) as ex:
+        last = list(ex.map(_last_step, tasks))
+    assert last == [(t, "autobed") for t in tasks]
+    assert not (tmp_path / "output.sas").exists()

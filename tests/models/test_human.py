@@ -531,8 +531,37 @@ def test_other_people_scale_from_the_calibrated_reference():
     assert load_person("male_50th").body == ref
 
 
+def _same_but_last_digit(doc: str, now: str) -> list[tuple[str, str]]:
+    """The tokens of ``doc`` and ``now`` that differ, numbers allowed one unit of their
+    last printed digit (a value on a rounding edge moved between two fresh installs of
+    the dependencies: +0.2 cm one day, +0.1 the next)."""
+    import re
+
+    a, b = re.split(r"(\s+|\|)", doc), re.split(r"(\s+|\|)", now)
+    if len(a) != len(b):
+        return [(doc[:80], now[:80])]
+    out = []
+    for x, y in zip(a, b, strict=True):
+        if x == y:
+            continue
+        try:
+            fx, fy = float(x), float(y)
+        except ValueError:
+            out.append((x, y))
+            continue
+        digits = len(x.split(".")[1]) if "." in x else 0
+        if abs(fx - fy) > 10.0 ** -digits + 1e-9:
+            out.append((x, y))
+    return out
+
+
 def test_calibration_doc_is_up_to_date():
     doc = Path(__file__).resolve().parents[2] / "docs" / "person_calibration.md"
-    assert doc.read_text() == calibration.calibration_report(), (
-        "run .venv/bin/python scripts/person_calibration.py"
-    )
+    diff = _same_but_last_digit(doc.read_text(), calibration.calibration_report())
+    assert not diff, f"run .venv/bin/python scripts/person_calibration.py: {diff[:5]}"
+
+
+def test_the_calibration_doc_check_can_fail():
+    assert _same_but_last_digit("| +8.4 | +0.1 |", "| +8.4 | +0.2 |") == []
+    assert _same_but_last_digit("| +8.4 | +0.1 |", "| +8.4 | +0.3 |") == [("+0.1", "+0.3")]
+    assert _same_but_last_digit("| head |", "| knee |") == [("head", "knee")]

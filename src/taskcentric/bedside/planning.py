@@ -329,6 +329,25 @@ def _quiet() -> Iterator[None]:
         yield
 
 
+@cache
+def _private_fast_downward() -> type:
+    """up-fast-downward's planner with the translator's output in the planner's own
+    temporary folder. Its driver writes ``output.sas`` in the working folder by default,
+    so plans computed at once in one folder (test workers, a sweep's processes) read
+    each other's translation and answer for the wrong task, or none."""
+    import os
+
+    from up_fast_downward import FastDownwardPDDLPlanner
+
+    class PrivateFastDownward(FastDownwardPDDLPlanner):
+        def _base_cmd(self, plan_filename: str) -> list[str]:
+            cmd = super()._base_cmd(plan_filename)
+            sas = os.path.join(os.path.dirname(plan_filename), "output.sas")
+            return [*cmd[:2], "--sas-file", sas, *cmd[2:]]  # a driver option, first
+
+    return PrivateFastDownward
+
+
 class Domain:
     """A PDDL domain read once by Unified Planning, grounded on demand.
 
@@ -628,7 +647,9 @@ def plan(
             raise PlannerMissingError("up-fast-downward")
         raise UnknownNameError("planning engine", engine, planners)
     t0 = time.perf_counter()
-    with _quiet(), d.env.factory.OneshotPlanner(name=engine) as planner:
+    chosen = (_private_fast_downward()() if engine == DEFAULT_ENGINE
+              else d.env.factory.OneshotPlanner(name=engine))
+    with _quiet(), chosen as planner:
         result = planner.solve(problem, timeout=timeout_s)
     dt = time.perf_counter() - t0
     if result.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY):
