@@ -156,7 +156,8 @@ def _held_out(model, test) -> dict:
 def feasibility_report() -> dict:
     """The shipped feasibility data and classifier (``feasibility.json``): the model's
     summary, and both rules' accuracy re-measured on the shipped held-out simulations
-    (``split=test``: uniformly random poses of the domain, never trained on)."""
+    (splits ``test`` and ``test2``: uniformly random poses of the domain, never trained
+    on), pooled and per set."""
     from taskcentric.dressing.feasibility import (
         HELD_OUT_SPLITS,
         labelled_set,
@@ -170,8 +171,8 @@ def feasibility_report() -> dict:
     rows = read_labels(shipped_path())
     test = labelled_set(rows, HELD_OUT_SPLITS)
     s["held_out"] = _held_out(learned, test)
-    s["held_out_sets"] = {k: _held_out(learned, labelled_set(rows, k))
-                          for k in HELD_OUT_SPLITS if len(labelled_set(rows, k).q)}
+    per_set = {k: labelled_set(rows, k) for k in HELD_OUT_SPLITS}
+    s["held_out_sets"] = {k: _held_out(learned, t) for k, t in per_set.items() if len(t.q)}
     s["accuracy"] = {h: v["accuracy"] for h, v in s["held_out"].items()}
     try:
         radius = load_feasibility(rule="radius")
@@ -256,8 +257,9 @@ def run_study(out: str | Path, *, budget: str = "paper", seed: int = 0, workers:
     feas = feasibility_report()
     atomic_write_text(out / "feasibility.json", json.dumps(feas, indent=2) + "\n")
     names = list(size.participants or builtin_participants())
-    rows, computed = [], 0
-    res = StudyResult(out, rows, feas, fig, 0.0, 0, tuple(names))
+    rows: list[dict] = []
+    computed = 0
+    res = StudyResult(out, rows, feas, fig, 0.0, 0)  # (no participants: nothing to run)
     for k, name in enumerate(names):
         had = (out / "plans" / name / "result.json").exists()
         rows.append(run_participant(name, out, size, seed, workers, progress))
