@@ -32,17 +32,16 @@ from _common import load_line, machine, write_json  # noqa: E402
 from taskcentric import __version__  # noqa: E402
 
 
-def gate(rows, variants=None) -> tuple[np.ndarray, np.ndarray, float]:
-    """(forearm hit, whole-arm hit) per row, and seconds per pose."""
-    from taskcentric.dressing.feasibility import PARTICIPANT, SIDE
-    from taskcentric.dressing.feasibility import variants as all_variants
+def gate(rows) -> tuple[dict[str, tuple[bool, bool]], float]:
+    """(forearm hit, whole-arm hit) by simulation key, and seconds per pose."""
+    from taskcentric.dressing.feasibility import PARTICIPANT, SIDE, variants
     from taskcentric.dressing.participant import load_participant
     from taskcentric.dressing.policy import sleeve_trajectory
     from taskcentric.dressing.toolgate import first_hit
 
     person = load_participant(PARTICIPANT)
-    vs = variants or all_variants()
-    gf, gw = [], []
+    vs = variants()
+    out = {}
     t0 = time.perf_counter()
     for r in rows:
         v = vs[r["variant"]]
@@ -50,9 +49,14 @@ def gate(rows, variants=None) -> tuple[np.ndarray, np.ndarray, float]:
         tr = sleeve_trajectory(arm, "whole_arm", v.offset)
         h = first_hit(arm, tr, v.params)
         s_elbow = float(np.linalg.norm(tr.waypoints[1].position - tr.waypoints[0].position))
-        gw.append(math.isfinite(h))
-        gf.append(h <= s_elbow)
-    return np.array(gf), np.array(gw), (time.perf_counter() - t0) / max(1, len(rows))
+        out[r["key"]] = (h <= s_elbow, math.isfinite(h))
+    return out, (time.perf_counter() - t0) / max(1, len(rows))
+
+
+def gate_of(hits: dict[str, tuple[bool, bool]], rows) -> tuple[np.ndarray, np.ndarray]:
+    """The forearm and whole-arm hits (n,) of ``rows``."""
+    g = np.array([hits[r["key"]] for r in rows], bool).reshape(-1, 2)
+    return g[:, 0], g[:, 1]
 
 
 def main() -> int:
@@ -68,7 +72,8 @@ def main() -> int:
 
     store = Store(args.store)
     sims = [r for r in store.sims.values() if r.get("stable", True)]
-    gf_all, gw_all, per_pose = gate(sims)
+    hits, per_pose = gate(sims)  # every recorded simulation: the rows below are among them
+    gf_all, gw_all = gate_of(hits, sims)
     rec_w = np.array([bool(r["tool_collision"]) for r in sims])
     rec_f = np.array([r["forearm_reason"] == "tool_collision" for r in sims])
     agreement = {"simulations": len(sims), "whole_agree": int((gw_all == rec_w).sum()),
@@ -80,7 +85,7 @@ def main() -> int:
                    for t in ts]
     tr = rows_of(store, train_tasks)
     q, yf, yw = arrays(tr)
-    g_f, g_w, _ = gate(tr)
+    g_f, g_w = gate_of(hits, tr)
     shipped = load_feasibility()
     sets = {k: rows_of(store, store.plans.get(k, [])) for k in ("test", "test2")}
     sets["pooled"] = sets["test"] + sets["test2"]
@@ -95,7 +100,7 @@ def main() -> int:
         for name, rows in sets.items():
             qt, tf, tw = arrays(rows)
             yt = tf if head == "forearm" else tw
-            tgf, tgw, _ = gate(rows)
+            tgf, tgw = gate_of(hits, rows)
             tg = tgf if head == "forearm" else tgw
             d = shipped.feasible(subtask, qt)
             out["D"][head][name] = {"n": len(rows), "correct": int((d == yt).sum()),

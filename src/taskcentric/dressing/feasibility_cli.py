@@ -111,8 +111,7 @@ def cmd_feasibility(args: argparse.Namespace) -> int:
     lr = rep["rules"]
     print(f"{rep['simulations']} simulations ({rep['counts']['new_this_run']} new); learned "
           f"classifier {rep['classifier']}: held-out accuracy ({rep['counts']['test']} poses) "
-          f"forearm "
-          f"{_pct(lr['learned']['forearm']['test_accuracy'])}, whole "
+          f"forearm {_pct(lr['learned']['forearm']['test_accuracy'])}, whole "
           f"{_pct(lr['learned']['whole']['test_accuracy'])}; radius rule forearm "
           f"{_pct(lr['radius']['forearm']['test_accuracy'])}, whole "
           f"{_pct(lr['radius']['whole']['test_accuracy'])}; label flips "

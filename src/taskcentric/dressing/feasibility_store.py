@@ -521,7 +521,7 @@ def campaign_report(store: Store, result: Mapping, budget: Budget, seed: int = 0
     keys_te = np.array([r["key"] for r in test])
     # each held-out set by its name in the shipped CSV: "test" (the first), "test2"
     sets = {name: np.isin(keys_te, [t["key"] for t in ph[k]])
-            for name, k in (("test", "test1"), ("test2", "test2")) if ph.get(k)}
+            for name, k in (("test", "test1"), ("test2", "test2")) if ph[k]}
     all_keys = {t["key"] for k, ts in ph.items() if k != "train" for t in ts}
     sims = [store.sims[k] for k in all_keys if k in store.sims]
     rules: dict[str, dict] = {}
@@ -705,9 +705,8 @@ def ship(store: Store, result: Mapping, rep: Mapping, folder: Path | None = None
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(CSV_COLUMNS)
-    splits = (("train", ph["train"]), ("test", ph.get("test1", ph["test"])),
-              ("test2", ph.get("test2", [])), ("flip", ph["flip"]))
-    for split, tasks in splits:
+    for split, tasks in (("train", ph["train"]), ("test", ph["test1"]),
+                         ("test2", ph["test2"]), ("flip", ph["flip"])):
         for r in rows_of(store, tasks):
             w.writerow([*(f"{v:.3f}" for v in r["q"]), int(r["forearm_ok"]),
                         int(r["whole_ok"]), r["outcome"], r["reason"], split, r["variant"]])

@@ -22,22 +22,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric.dressing.cloth import TOOL_THICKNESS, ClothParams
+from taskcentric.spatial import quat_wxyz_to_xyzw, quat_xyzw_to_matrix
 
 SPACING_M = 0.01
 """The path's sampling [m] (as :func:`taskcentric.dressing.cloth.tool_first_hit`)."""
 
 _GOLDEN_ITERS = 40
 _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
-
-
-def _quat_matrices(quat_wxyz: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Rotation matrices (n, 3, 3) of unit quaternions (n, 4) ``wxyz``."""
-    w, x, y, z = (quat_wxyz[:, i] for i in range(4))
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], axis=1)
 
 
 def segment_box_distances(a: NDArray[np.float64], b: NDArray[np.float64],
@@ -71,7 +62,7 @@ def first_hit(arm, trajectory, params: ClothParams | None = None,
     p = params or ClothParams()
     half = np.array([p.grasp_length / 2, p.grasp_width / 2, TOOL_THICKNESS / 2])
     pos, quat = trajectory.sample(spacing)
-    R = _quat_matrices(quat)  # columns: the box's axes in the world
+    R = quat_xyzw_to_matrix(quat_wxyz_to_xyzw(quat))  # columns: the box's axes
     caps = arm.capsules
     c0 = np.array([c.p0 for c in caps], float)
     c1 = np.array([c.p1 for c in caps], float)
@@ -80,13 +71,14 @@ def first_hit(arm, trajectory, params: ClothParams | None = None,
     # each capsule's end points in each sample's box frame: R^T (p - centre)
     a = np.einsum("mji,mkj->mki", R, c0[None, :, :] - pos[:, None, :]).reshape(-1, 3)
     b = np.einsum("mji,mkj->mki", R, c1[None, :, :] - pos[:, None, :]).reshape(-1, 3)
+    rad_pairs = np.tile(rad, m)
     # a bounding-sphere prefilter: most pairs are far apart
-    reach = np.linalg.norm(half) + np.tile(rad, m)
+    reach = np.linalg.norm(half) + rad_pairs
     mid, hl = 0.5 * (a + b), 0.5 * np.linalg.norm(b - a, axis=1)
     near = np.linalg.norm(mid, axis=1) - hl < reach
     hit = np.zeros(m * k, bool)
     if near.any():
-        hit[near] = segment_box_distances(a[near], b[near], half) < np.tile(rad, m)[near]
+        hit[near] = segment_box_distances(a[near], b[near], half) < rad_pairs[near]
     hit = hit.reshape(m, k).any(axis=1)
     if not hit.any():
         return math.inf
