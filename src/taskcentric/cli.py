@@ -4,7 +4,8 @@ User mistakes (unknown names, bad values, unreadable files) end with exit code
 2 and one line naming the input, what is wrong and what would be valid. Every
 argument is checked before the work starts (:mod:`taskcentric.cli_args`), so a
 search never runs for a minute and then fails on a flag. Exit codes: 0 done,
-1 a sweep with failed samples, 2 a mistake in the input or an unwritable output,
+1 a sweep with failed samples or a dressing plan that is not feasible, 2 a mistake in
+the input or an unwritable output,
 3 an internal error (a bug), 130 interrupted, 141 stdout closed early (``| head``).
 """
 

@@ -31,6 +31,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import hashlib
+import hmac
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -128,6 +129,12 @@ def digest(obj: Any) -> str:
 def text_digest(text: str) -> str:
     """SHA-256 (hex) of a text, e.g. a stored row."""
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def keyed_digest(key: bytes, text: str) -> str:
+    """HMAC-SHA256 (hex) of a text under ``key``: only a holder of the key can make one
+    (a cache's checksums: see :mod:`taskcentric.cache_key`)."""
+    return hmac.new(key, text.encode(), hashlib.sha256).hexdigest()
 
 
 # ---------------------------------------------------------------------------- problems

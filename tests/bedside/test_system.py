@@ -119,3 +119,36 @@ def test_fault_syntax():
         parse_fault("bed_stuck@soon")
     with pytest.raises(InvalidInputError, match="start time"):
         parse_fault("bed_stuck@-5")
+
+
+@pytest.fixture(scope="module")
+def ended():
+    """A system after a whole run (its devices still there, no step running)."""
+    return run_setup(RunSpec(task="feeding"), fixed(FEEDING)).system
+
+
+def test_a_reset_clears_only_the_run_stops_received_before_it(ended):
+    s = ended
+    s.run_stop("a")
+    assert s.latched
+    assert s.reset() and not s.latched
+    s.latch("b")  # received after the reset, before any control cycle
+    s.step(0.1)
+    assert s.latched  # the reset did not apply to it
+    assert s.reset() and not s.latched  # a reset after it does
+    s.latch("c")
+    s.latch("d")  # two presses, one reset: both cleared by a reset after them
+    assert s.reset() and not s.latched and s.run_stops >= 4
+
+
+def test_a_reset_resumes_a_paused_task_only_if_no_run_stop_came_after_it(ended):
+    s = ended
+    s.run_stop("a")
+    s.status = "paused"
+    s.reset()
+    s.latch("b")  # before the cycle that would resume the task
+    s.step(0.1)
+    assert s.latched and s.status == "paused"
+    plans = [e for e in s.trace.events if e["kind"] == "message"
+             and "RUN-STOP was reset" in e.get("text", "")]
+    assert not plans  # nothing was replanned for the reset that b overrode

@@ -170,10 +170,20 @@ def run(capsys, *args):
     return code, out.out, out.err
 
 
-def test_cli_json_has_the_report_keys(capsys, tmp_path, forearm_plan, monkeypatch):
+def test_cli_json_has_the_report_keys(capsys, tmp_path, monkeypatch):
+    from importlib import resources
+
+    from taskcentric.dressing.plan_file import bind
+
     monkeypatch.setattr(ex, "ClothParams", lambda: FAST)  # the CLI's default cloth, coarser
+    # `dressing simulate` runs a plan bound to its participant that dresses every sleeve
+    # the person needs: male_50th's right sleeve only, in one whole-arm pull
+    male = resources.files("taskcentric").joinpath("data", "participants", "male_50th.yaml")
+    who = tmp_path / "right_only.yaml"
+    who.write_text(male.read_text().replace("[left, right]", "[right]"))
+    plan = ex.hand_made_plan(str(who), steps=[("whole_arm", GOOD_POSE)])
     path = tmp_path / "plan.json"
-    path.write_text(json.dumps(forearm_plan))
+    path.write_text(json.dumps(bind(plan, load_participant(str(who)), participant_file=str(who))))
     code, out, err = run(capsys, "dressing", "simulate", "--plan", str(tmp_path), "--trials",
                          "1", "--arm-motion-deg", "0", "--json", "--quiet")
     assert code == 0, err
@@ -204,7 +214,7 @@ def _plan_with(forearm_plan: dict, **changes) -> dict:
                                          r"expected one of: left, right"),
         ({"sub": {"subtask": "sleeve"}}, (), r"subtasks\[0\]\.subtask = 'sleeve' .*forearm"),
         ({"sub": {"arm_angles_deg": {"shoulder_x": 90}}}, (),
-         r"subtasks\[0\]\.arm_angles_deg = .* expected an object with finite shoulder_x"),
+         r"subtasks\[0\]\.arm_angles_deg\.shoulder_y = <missing> is not valid"),
         ({"sub": {"waypoints": []}}, (), r"subtasks\[0\]\.waypoints .* at least 2"),
         ({}, ("--trials", "0"), r"argument --trials: '0' is not valid; expected a number of "
                                 r"trials in \[1, 10000\]"),

@@ -292,3 +292,18 @@ def test_dask_path_matches_local():
     for k in got:
         assert got[k]["outcome"] == local[k]["outcome"] == "caught"
         assert got[k]["whole_ok"] == local[k]["whole_ok"]
+
+
+def test_the_model_digest_changes_with_what_decides_the_answers():
+    """The digest a plan records (``made_for.feasibility_model``)."""
+    m = F.load_feasibility()
+    d = m.digest()
+    assert len(d) == 64 and d == F.load_feasibility().digest()
+    assert F.MarginFeasibility(m, 5.0).digest() != d
+    assert F.MarginFeasibility(m, 5.0).digest() != F.MarginFeasibility(m, 2.0).digest()
+    t = m.train
+    flipped = t.whole.copy()
+    flipped[0] = not flipped[0]
+    a = F.FeasibilityModel(F.LabelledSet(t.q, t.forearm, t.whole), rule="radius")
+    b = F.FeasibilityModel(F.LabelledSet(t.q, t.forearm, flipped), rule="radius")
+    assert a.digest() != b.digest() and a.digest() != d  # one label; the rule

@@ -247,6 +247,16 @@ def test_plan_cli_quick_writes_a_valid_plan(capsys, tmp_path, stand_in):
     assert doc["validation"]["settings"]["trials"] == 1
     assert [s["validation"]["arm"] for s in subs] == [s["arm"] for s in subs]
     assert "in cloth simulation" in text
+    # bound to what it was made for, and read back as `dressing simulate` reads it
+    from taskcentric.dressing.plan_file import participant_digest, read_plan
+
+    mf = doc["made_for"]
+    assert mf["participant"]["digest"] == participant_digest(load_participant("participant3"))
+    assert mf["feasibility_model"]["digest"] is None  # the stand-in has none
+    assert mf["feasibility_model"]["rule"].startswith("stand-in")
+    assert mf["code"]["version"] and len(mf["subtasks"]) == len(subs)
+    if doc["feasible"]:
+        assert len(read_plan(out)[1].subtasks) == len(subs)
 
 
 def test_no_validation_when_asked(capsys, tmp_path, stand_in, monkeypatch):

@@ -26,7 +26,7 @@ def exported(tmp_path_factory):
 
 def test_every_format_is_exported(exported):
     assert set(exported) == {"task", "person", "room", "robot", "result", "lookup",
-                             "participant"}
+                             "participant", "plan"}
     for schema in exported.values():
         jsonschema.Draft202012Validator.check_schema(schema)
 

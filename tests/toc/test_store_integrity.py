@@ -296,7 +296,8 @@ def test_a_hand_edited_lookup_is_refused(lookup_file, capsys):
 @pytest.mark.parametrize(("field", "value", "problem"), [
     ("torso", 5.0, r"results\[1\]\.configs\[0\]\.torso = 5\.0 is not valid; expected a value "
                    r"within the room's bounds \[0\.0115, 0\.3\] m"),
-    ("base.x", float("nan"), r"results\[1\]\.configs\[0\]\.base\.x = nan .*a finite number"),
+    # JSON has no NaN: refused as the file is read, by field
+    ("base.x", float("nan"), r"results\[1\]\.configs\[0\]\.base\.x = NaN .*a finite number"),
     ("bed.head_rest_deg", 80.0, r"bed\.head_rest_deg = 80\.0 .*\[0, 75\] deg"),
 ])
 def test_a_lookup_with_configs_outside_the_room_is_refused_even_with_a_fresh_checksum(
@@ -353,7 +354,7 @@ def test_a_result_edited_after_it_was_written_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize(("field", "value", "problem"), [
-    ("base.x", float("nan"), r"configs\[0\]\.base\.x = nan is not valid; expected a finite"),
+    ("base.x", float("nan"), r"configs\[0\]\.base\.x = NaN .*is not valid; expected a finite"),
     ("torso", 5.0, r"configs\[0\]\.torso = 5\.0 is not valid; expected a value within the "
                    r"room's bounds \[0\.0115, 0\.3\] m"),
     ("base.theta", 7.0, r"configs\[0\]\.base\.theta = 7\.0 .*\[-6\.28319, 6\.28319\] rad"),

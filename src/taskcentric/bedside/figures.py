@@ -10,7 +10,7 @@ import numpy as np
 from taskcentric.bedside import devices
 from taskcentric.bedside.estimation import HEAD_FROM_TOP_M, HeadEstimate
 from taskcentric.bedside.pressure import KPA_PER_MMHG, geometry_of
-from taskcentric.errors import OutputError
+from taskcentric.fileio import atomic_output
 
 _COLOURS = ("#ff3b30", "#00c7ff", "#ffd60a", "#bf5af2")
 
@@ -79,9 +79,8 @@ def plot_pressure_image(
     fig.tight_layout()
     path = Path(path)
     try:
-        fig.savefig(path)
-    except OSError as e:
-        raise OutputError(str(path), e.strerror or str(e)) from None
+        with atomic_output(path) as tmp:  # whole or not at all: never a truncated PNG
+            fig.savefig(tmp, format="png")
     finally:
         plt.close(fig)
     return path

@@ -9,11 +9,19 @@ depends on the condition: ``no_bed_movement`` uses the room with the bed fixed
 gave TOC "this un-actuated model of the bed".
 
 The sweep store and the lookup live in the cache folder
-(``$TASKCENTRIC_CACHE`` or ``~/.cache/taskcentric/lookups``), one per problem
-digest (task, room, person and robot content, budget, method, seed, package
-version): an edited task or room gets a new lookup, never a stale one. The
-sweep is resumable and shows its progress; a second run waits for a first
+(``$TASKCENTRIC_CACHE/lookups`` or ``~/.cache/taskcentric/lookups``), one per
+problem digest (task, room, person and robot content, budget, method, seed,
+package version): an edited task or room gets a new lookup, never a stale one.
+The sweep is resumable and shows its progress; a second run waits for a first
 building the same lookup and then reuses it.
+
+The cache cannot lie: a cached lookup is used only if it records exactly the
+problem asked for (a lookup copied under another task's name is not), and the
+lookup and its store's rows are signed with the installation's key
+(:mod:`taskcentric.cache_key`), so an entry edited with a recomputed checksum
+fails its check. Whatever fails a check is rebuilt, saying so on stderr; a full
+disk is an :class:`~taskcentric.errors.OutputError` naming the file, and leaves
+nothing that a later run would refuse.
 
 Online, :class:`LibrarySelector` improves on the 1-NN step. The lookup's
 samples lie 15 cm apart, so the nearest sample's configurations were chosen
@@ -32,6 +40,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -39,7 +48,7 @@ from typing import Any
 import numpy as np
 
 from taskcentric.bedside.system import Selection
-from taskcentric.errors import InvalidInputError
+from taskcentric.errors import InvalidInputError, TaskcentricError
 
 # per budget: samples of the person's offsets (1: the person centred; 9: a 3 x 3 grid over
 # +-15 cm), TOC's method, and the search budget of each sample's optimization. Measured
@@ -83,7 +92,12 @@ def fixed_bed_room(room: str) -> str:
     data["parameters"] = params
     data["name"] = f"{data['name']}_fixed_bed"
     out = cache_dir() / "rooms"
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        from taskcentric.fileio import output_error
+
+        raise output_error(out, e) from None
     target = out / f"{data['name']}.yaml"
     atomic_write_text(target, yaml.safe_dump(data, sort_keys=False))
     return str(target)
@@ -92,8 +106,15 @@ def fixed_bed_room(room: str) -> str:
 def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
                  seed: int = 0, workers: int = 1,
                  progress: bool | Callable[..., None] = True):
-    """The lookup for ``task`` in ``room`` for ``person`` (built now if not cached)."""
+    """The lookup for ``task`` in ``room`` for ``person`` (built now if not cached).
+
+    A cached lookup is used only if it records this very problem and its keyed
+    checksum holds; otherwise it is rebuilt (its store keeps the finished samples
+    it can vouch for), saying why on stderr.
+    """
+    from taskcentric.cache_key import installation_key
     from taskcentric.digest import sweep_problem
+    from taskcentric.fileio import output_error
     from taskcentric.models.scene import Scene
     from taskcentric.toc.lookup import ConfigLookup
     from taskcentric.toc.store import ResultStore
@@ -105,22 +126,33 @@ def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
     problem = sweep_problem(task, room, person=person, budget=search, method=method,
                             max_configs=2, seed=seed, pair_start=PAIR_START[budget])
     folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise output_error(folder, e) from None
+    key = installation_key(folder)
     stem = f"{task}_{Path(room).stem}_{Path(person).stem}_{budget}_{problem.digest[:12]}"
     lookup_path = folder / f"{stem}.json"
-    if lookup_path.exists():
+    if lookup_path.exists() or lookup_path.is_symlink():
         try:
-            return ConfigLookup.load(lookup_path)
-        except Exception:  # noqa: BLE001 - a damaged cache entry is rebuilt, not trusted
-            lookup_path.unlink(missing_ok=True)
+            return ConfigLookup.load(lookup_path, problem=problem, key=key)
+        except Exception as e:  # noqa: BLE001 - a cache entry in doubt is rebuilt, not trusted
+            why = str(e).removeprefix(f"{lookup_path}: ") if isinstance(
+                e, TaskcentricError) else f"{type(e).__name__}: {e}"
+            print(f"taskcentric: not using the cached lookup {lookup_path} ({why}); "
+                  "rebuilding it", file=sys.stderr, flush=True)
+            try:
+                lookup_path.unlink(missing_ok=True)
+            except OSError as err:
+                raise output_error(lookup_path, err) from None
     scene = Scene(room, person)
     samples = sample_uncontrollable(scene, SAMPLES[budget], seed)
-    with ResultStore(folder / f"{stem}.sqlite", problem) as store:
+    with ResultStore(folder / f"{stem}.sqlite", problem, key=key, untrusted="rebuild") as store:
         report = run_sweep(task, room, person=person, samples=samples, store=store,
                            budget=search, seed=seed, max_configs=2, method=method,
                            workers=workers, progress=progress, pair_start=PAIR_START[budget])
         lookup = ConfigLookup.from_store(store, keys=report.keys)
-    lookup.save(lookup_path)
+    lookup.save(lookup_path, key=key)
     return lookup
 
 

@@ -39,6 +39,8 @@ from taskcentric.errors import InvalidInputError, UnknownNameError
 FAULTS = ("tag_lost", "bed_stuck", "mat_unplugged", "person_leaves", "planner_failure",
           "arm_blocked", "run_stop")
 FEEDING_MIN_HEAD_REST_DEG = 55.0
+# what a run writes; result.json, the record that the run finished, is written last
+OUTPUT_FILES = ("result.json", "trace.jsonl", "pressure.png", "final.png")
 MAX_SIM_S = 1800.0
 START_DISTANCE_M = 1.0  # from the bed's side (§3.5.2: "~1 m away and facing Autobed")
 # when a fault starts if no time is given [s of simulated time]: during the step it hits
@@ -389,15 +391,28 @@ def _record(spec: RunSpec, world: SimWorld, system: BedsideSystem, task, achieve
 
 
 def write_outputs(result: RunResult, out: Path, task) -> None:
-    """``result.json``, ``trace.jsonl``, ``pressure.png`` and ``final.png`` in ``out``."""
+    """``result.json``, ``trace.jsonl``, ``pressure.png`` and ``final.png`` in ``out``.
+
+    Each file is written whole or not at all (:mod:`taskcentric.fileio`), and
+    ``result.json`` comes last, after a previous run's four files are removed: a
+    folder with a ``result.json`` holds this run's every file, and one whose writing
+    failed (a full disk) holds no ``result.json`` that would pass for a finished run,
+    nor another run's pictures beside this one's trace.
+    """
     import json
 
-    from taskcentric.fileio import atomic_write_text
+    from taskcentric.fileio import atomic_write_text, output_error
 
-    atomic_write_text(out / "result.json", json.dumps(result.record, indent=2, default=float))
+    text = json.dumps(result.record, indent=2, default=float)  # before anything is removed
+    for name in OUTPUT_FILES:
+        try:
+            (out / name).unlink(missing_ok=True)
+        except OSError as e:
+            raise output_error(out / name, e) from None
     result.system.trace.write_jsonl(out / "trace.jsonl")
     pressure_png(result, out / "pressure.png")
     final_png(result, out / "final.png", task)
+    atomic_write_text(out / "result.json", text)
 
 
 def pressure_png(result: RunResult, path: Path) -> None:

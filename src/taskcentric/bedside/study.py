@@ -249,7 +249,8 @@ def randomized_draw(seed: int, trial: int) -> dict[str, Any]:
 def _person_file(out: Path, trial: int, draw: Mapping[str, Any]) -> str:
     """A person file for a drawn person (segments scaled from the 50th-percentile male,
     as the mannequin's)."""
-    from taskcentric.fileio import atomic_write_text
+    from taskcentric.errors import ModelFileError
+    from taskcentric.fileio import atomic_write_text, read_text
 
     folder = out / "people"
     folder.mkdir(exist_ok=True)
@@ -259,7 +260,11 @@ def _person_file(out: Path, trial: int, draw: Mapping[str, Any]) -> str:
             f"{RANDOM_MASS_KG[0]:g}-{RANDOM_MASS_KG[1]:g} kg)\n"
             f"name: trial_{trial:03d}\nsex: male\nstature_m: {draw['stature_m']}\n"
             f"mass_kg: {draw['mass_kg']}\n")
-    if not path.exists() or path.read_text() != text:
+    try:  # rewritten only if it differs (a FIFO or a folder there is refused, never read)
+        same = read_text(path, kind="person file", max_bytes=64 * 1024) == text
+    except ModelFileError:
+        same = False
+    if not same:
         atomic_write_text(path, text)
     return str(path.resolve())
 

@@ -3,14 +3,23 @@
 :class:`BedsideSystem` drives :class:`~taskcentric.bedside.devices.Devices` toward
 one task. Every control cycle (:meth:`BedsideSystem.step`) it
 
-1. handles the user's commands (start a task, Done, confirm, RUN-STOP, reset,
-   teleoperation);
+1. handles the user's commands (start a task, Done, confirm, teleoperation);
 2. while RUN-STOP is latched, keeps every device stopped and does nothing else;
+   after a reset, continues the paused task by a new plan;
 3. otherwise ticks the running step of the plan (:mod:`taskcentric.bedside.actions`);
    when a step ends it checks the step's PDDL effects against the sensed state
    (:meth:`sensed_state`), and before a step starts, its preconditions. A failed
    step, a failed check or a timeout updates the state and replans, at most
    ``max_replans`` times; then the system stops safely with the last message.
+
+The latch is not a queued command. :meth:`BedsideSystem.run_stop` and
+:meth:`BedsideSystem.reset` change it at once, from any thread, under one small
+lock of its own, in the order they are called: a reset clears only the RUN-STOPs
+received before it, never one that comes after it, and what a reset continues
+(the paused task) is done by the next control cycle only while the latch is still
+the one that reset left. A caller that runs the cycle in another thread (the web
+page's runner) latches from its receiving thread and lets the cycle stop the
+devices; see :mod:`taskcentric.bedside.web.runner`.
 
 The planner is Unified Planning with Fast Downward on the ``adl`` domain
 (:mod:`taskcentric.bedside.planning`); each plan is validated before it runs.
@@ -21,6 +30,7 @@ Everything that happens goes to :attr:`trace` with simulated and wall time, and
 from __future__ import annotations
 
 import math
+import threading
 from collections import deque
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -119,7 +129,11 @@ class BedsideSystem:
         self._planner = planner
         self.trace = Trace(clock)
         self.inbox: deque[Command] = deque()
+        self._latch_lock = threading.Lock()
         self.latched = False
+        self.latch_seq = 0  # every change of the latch counts, in the order received
+        self.run_stops = 0  # every RUN-STOP press counts, latched already or not
+        self._resume_seq: int | None = None  # the reset whose resume the next cycle makes
         self.status = "idle"  # idle, running, paused, waiting, done, safe_stop
         self.outcome_message = ""
         self.plan: pl.Plan | None = None
@@ -151,16 +165,57 @@ class BedsideSystem:
 
     # ================================================================ commands
     def command(self, kind: str, **data: Any) -> None:
-        """Queue a user command; RUN-STOP is handled at once, not queued."""
+        """Queue a user command; RUN-STOP and reset change the latch at once, not queued."""
         if kind == "run_stop":
-            self._run_stop(str(data.get("source", "user")))
+            self.run_stop(str(data.get("source", "user")))
+            return
+        if kind == "reset":
+            self.reset()
             return
         self.inbox.append(Command(kind, data))
 
-    def _run_stop(self, source: str) -> None:
-        if not self.latched:
+    def latch(self, source: str) -> int:
+        """Latch RUN-STOP now, from any thread, without waiting for the control cycle.
+
+        The devices are stopped by the caller that owns them (:meth:`run_stop`, or
+        the next control cycle, which holds everything while latched). Returns the
+        latch's sequence number after this press."""
+        with self._latch_lock:
+            first = not self.latched
+            self.latched = True
+            self.latch_seq += 1
+            self.run_stops += 1
+            self._resume_seq = None  # a reset before this press continues nothing
+            seq = self.latch_seq
+        if first:
             self.trace.log("safety", event="run_stop", source=source)
-        self.latched = True
+        return seq
+
+    def run_stop(self, source: str = "user") -> None:
+        """RUN-STOP: latch now and stop every device (call where the devices are owned:
+        the control thread, or under the runner's lock)."""
+        self.latch(source)
+        self.hold_latched()
+
+    def reset(self) -> bool:
+        """Reset RUN-STOP now, from any thread: it clears the RUN-STOPs received before
+        this call. A paused task continues at the next control cycle, by a new plan,
+        unless RUN-STOP is pressed again first. Returns whether the latch was set."""
+        self.trace.log("user", command="reset")
+        with self._latch_lock:
+            if not self.latched:
+                return False
+            self.latched = False
+            self.latch_seq += 1
+            self._resume_seq = self.latch_seq
+        self.trace.log("safety", event="reset")
+        return True
+
+    def hold_latched(self) -> None:
+        """While latched: every device stopped, the running step cancelled, the task
+        paused. Idempotent; a no-op when not latched."""
+        if not self.latched:
+            return
         self._stop_everything()
         if self.current is not None:
             self.current.cancel()
@@ -168,6 +223,17 @@ class BedsideSystem:
             self.current = None
         if self.status in ("running", "waiting"):
             self.status = "paused"
+
+    def _resume_after_reset(self) -> None:
+        """The cycle's half of a reset: continue the paused task, if the latch is still
+        the one the reset left (no RUN-STOP came after it)."""
+        with self._latch_lock:
+            if self._resume_seq is None or self._resume_seq != self.latch_seq or self.latched:
+                return
+            self._resume_seq = None
+        if self.status == "paused":  # continue from what is sensed now, by a new plan
+            self.status = "running"
+            self._replan("RUN-STOP was reset", count=False)
 
     def _stop_everything(self) -> None:
         d = self.devices
@@ -187,13 +253,6 @@ class BedsideSystem:
             self._user_done = True
         elif c.kind == "confirm":
             self._confirmation = bool(c.data.get("yes", True))
-        elif c.kind == "reset":
-            if self.latched:
-                self.latched = False
-                self.trace.log("safety", event="reset")
-                if self.status == "paused":  # continue from what is sensed now, by a new plan
-                    self.status = "running"
-                    self._replan("RUN-STOP was reset", count=False)
         elif c.kind == "undo":
             self._stop_everything()
             if self.current is not None:
@@ -279,7 +338,11 @@ class BedsideSystem:
             self._handle(self.inbox.popleft())
         self._sense()
         if self.latched:
-            self._stop_everything()  # a latched RUN-STOP holds everything, every cycle
+            self.hold_latched()  # a latched RUN-STOP holds everything, every cycle
+            return
+        self._resume_after_reset()
+        if self.latched:  # pressed while the resume planned
+            self.hold_latched()
             return
         if self.status != "running" or self.plan is None:
             return
@@ -299,6 +362,9 @@ class BedsideSystem:
             outcome = step.tick(dt)
         except TaskcentricError as e:
             outcome = Outcome(False, str(e))
+        if self.latched:  # pressed while the step waited for the selection (web runner)
+            self.hold_latched()
+            return
         if outcome is None and step.elapsed > step.timeout_s:
             step.cancel()
             outcome = Outcome(False, f"{step.name} timed out after {step.timeout_s:g} s")
@@ -591,6 +657,7 @@ class BedsideSystem:
         bed = self.devices.bed.state
         return {
             "time_s": self.clock(), "status": self.status, "latched": self.latched,
+            "latch_seq": self.latch_seq,
             "task": self.task_name, "plan": plan, "step_index": self.step_index,
             "step": None if cur is None else cur.name,
             "help": None if cur is None else cur.help,

@@ -136,10 +136,34 @@ def _matrix_to_quat_wxyz(R: NDArray[np.float64]) -> NDArray[np.float64]:
     return q
 
 
+def _finite(x: Any) -> bool:
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:  # an integer too large for a float
+        return False
+
+
 def _finite_list(v: Any, n: int) -> bool:
-    return (isinstance(v, list) and len(v) == n
-            and all(isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
-                    for x in v))
+    return isinstance(v, list) and len(v) == n and all(_finite(x) for x in v)
+
+
+def _quaternion_ok(q: list[float]) -> bool:
+    """A finite, non-zero quaternion whose norm does not overflow."""
+    m = max(abs(float(x)) for x in q)
+    return 0.0 < m < 1e150 and float(np.linalg.norm(np.asarray(q, float) / m)) * m > 1e-6
+
+
+def check_format(plan: Any, source: str = "plan") -> None:
+    """Refuse anything but a JSON object of format :data:`PLAN_FORMAT`."""
+    if not isinstance(plan, dict):
+        raise InvalidInputError("plan", type(plan).__name__,
+                                f"a JSON object in the format {PLAN_FORMAT!r}", source=source)
+    if plan.get("format") != PLAN_FORMAT:
+        raise InvalidInputError("format", plan.get("format"), repr(PLAN_FORMAT)
+                                + " (a plan written by `taskcentric dressing plan`)",
+                                source=source)
 
 
 def parse_plan(plan: dict, source: str = "plan", base_dir: Path | None = None) -> ExecutionPlan:
@@ -154,13 +178,7 @@ def parse_plan(plan: dict, source: str = "plan", base_dir: Path | None = None) -
         InvalidInputError: a field missing or with a bad value (named, with what is valid).
         UnknownNameError, ModelFileError: the participant cannot be loaded.
     """
-    if not isinstance(plan, dict):
-        raise InvalidInputError("plan", type(plan).__name__,
-                                f"a JSON object in the format {PLAN_FORMAT!r}", source=source)
-    if plan.get("format") != PLAN_FORMAT:
-        raise InvalidInputError("format", plan.get("format"), repr(PLAN_FORMAT)
-                                + " (a plan written by `taskcentric dressing plan`)",
-                                source=source)
+    check_format(plan, source)
     who = plan.get("participant")
     if not isinstance(who, dict) or not (isinstance(who.get("file"), str)
                                          or isinstance(who.get("name"), str)):
@@ -208,7 +226,7 @@ def parse_plan(plan: dict, source: str = "plan", base_dir: Path | None = None) -
         for k, w in enumerate(wps):
             if not isinstance(w, dict) or not _finite_list(w.get("position"), 3) \
                     or not _finite_list(w.get("quaternion_wxyz"), 4) \
-                    or np.linalg.norm(w["quaternion_wxyz"]) < 1e-6:
+                    or not _quaternion_ok(w["quaternion_wxyz"]):
                 raise InvalidInputError(f"{at}.waypoints[{k}]", w, '{"position": [x, y, z] m, '
                                         '"quaternion_wxyz": [w, x, y, z] (non-zero)}',
                                         source=source)
@@ -217,18 +235,6 @@ def parse_plan(plan: dict, source: str = "plan", base_dir: Path | None = None) -
                                    str(w.get("label", ""))))
         out.append(PlannedSubtask(s["arm"], s["subtask"], q, tuple(parsed)))  # type: ignore[arg-type]
     return ExecutionPlan(person, tuple(out), source)
-
-
-def read_plan(path: str | os.PathLike[str]) -> tuple[dict, ExecutionPlan]:
-    """``plan.json`` (or a folder holding it) read and parsed (:func:`parse_plan`; its
-    folder resolves a relative participant file)."""
-    from taskcentric.fileio import read_json
-
-    p = Path(path)
-    if p.is_dir() and (p / "plan.json").is_file():  # the plan's folder given
-        p = p / "plan.json"
-    raw = read_json(p, kind="plan file")
-    return raw, parse_plan(raw, str(p), p.parent)
 
 
 # ------------------------------------------------------------------------- the controller
@@ -816,10 +822,17 @@ def hand_made_plan(participant: str = "male_50th", side: str = "right",
                    spacing: float = 0.05) -> dict:
     """A plan dict written by hand (for tests and benchmarks before real plans exist): the
     policy's waypoints (:func:`taskcentric.dressing.policy.sleeve_trajectory`) sampled every
-    ``spacing`` [m], dummy base and joint path (execution does not use them)."""
+    ``spacing`` [m], dummy base and joint path (execution does not use them).
+
+    ``participant`` is a built-in name or a participant file. The plan has no
+    ``made_for``: ``dressing simulate`` runs it only once bound
+    (:func:`taskcentric.dressing.plan_file.bind`)."""
     from taskcentric.dressing.policy import sleeve_trajectory
+    from taskcentric.fileio import is_file
 
     person = load_participant(participant)
+    who = ({"name": person.name, "file": str(participant)} if is_file(participant)
+           else {"name": participant, "file": None})
     subs = []
     for subtask, q in steps:
         traj = sleeve_trajectory(person.pose(side, q), subtask)  # type: ignore[arg-type]
@@ -834,7 +847,7 @@ def hand_made_plan(participant: str = "male_50th", side: str = "right",
                      "joint_path": [[0.0] * 7 for _ in wps], "reach": 1.0,
                      "manipulability": 0.0, "torque_cost": 0.0, "stretch_m": None,
                      "feasible": True, "score": 0.0})
-    return {"format": PLAN_FORMAT, "participant": {"name": participant, "file": None},
+    return {"format": PLAN_FORMAT, "participant": who,
             "robot_arm": "right", "subtasks": subs, "sequence": "hand-made",
             "plan_seconds": 0.0, "seed": 0, "version": "", "command": "hand_made_plan",
             "pictures": {}, "feasibility": {}}
@@ -843,6 +856,6 @@ def hand_made_plan(participant: str = "male_50th", side: str = "right",
 __all__ = [
     "ARM_TRANSITION_S", "PLAN_FORMAT", "ArmDrift", "ControllerParams", "ExecutionPlan",
     "ExecutionReport", "PlannedSubtask", "SubtaskRecord", "TrialFrames", "TrialRecord",
-    "distance_correction", "failure_counts", "hand_made_plan", "nominal_picture", "parse_plan",
-    "read_plan", "run_trial", "simulate_plan", "tool_velocity",
+    "check_format", "distance_correction", "failure_counts", "hand_made_plan", "nominal_picture",
+    "parse_plan", "run_trial", "simulate_plan", "tool_velocity",
 ]

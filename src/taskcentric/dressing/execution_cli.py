@@ -10,6 +10,12 @@ outcome (``--json``: one JSON object with those keys and the per-trial records).
 With ``--out DIR`` it writes ``DIR/execution.json`` (the report, inputs, version)
 and ``DIR/execution.png``: one nominal trial (no arm motion) as a strip of frames.
 See :mod:`taskcentric.dressing.execution` for what a trial is.
+
+Only a plan that is what it says it is runs (:func:`taskcentric.dressing.plan_file.read_plan`):
+one written by ``dressing plan`` for the participant as its file reads now, marked
+feasible, its poses within the participant's range of motion, its base, torso and
+waypoints within the room's and the robot's ranges, its subtasks the participant's
+sleeves, unedited. Anything else ends with exit 2 and one line naming the field.
 """
 
 from __future__ import annotations
@@ -49,7 +55,8 @@ def add_parser(sub: Any) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from taskcentric.dressing.execution import nominal_picture, read_plan, simulate_plan
+    from taskcentric.dressing.execution import nominal_picture, simulate_plan
+    from taskcentric.dressing.plan_file import read_plan
 
     raw, plan = read_plan(args.plan)
     out = None

@@ -606,6 +606,7 @@ class FeasibilityModel:
         self.rule = rule
         self.train = train
         self.participant = participant
+        self.seed = int(seed)
         self.meta = dict(meta or {})
         models = dict(models or {})
         weights = self.meta.get("weights", {}) if rule == "learned" else {}
@@ -646,6 +647,22 @@ class FeasibilityModel:
             out[ok] = head.predict(q[ok])
         return out
 
+    def digest(self) -> str:
+        """SHA-256 (:func:`taskcentric.digest.digest`) of what decides the answers: the
+        rule, the participant, the seed, the training poses and labels, the classifiers
+        the campaign chose and their stored weights (a plan records it, so that what it
+        was planned with is known)."""
+        from taskcentric.digest import digest
+
+        if getattr(self, "_digest", None) is None:
+            self._digest = digest({
+                "rule": self.rule, "participant": self.participant, "seed": self.seed,
+                "train": {"q": self.train.q, "forearm": self.train.forearm,
+                          "whole": self.train.whole},
+                "models": self.meta.get("models", {}) if self.rule == "learned" else {},
+                "weights": self.meta.get("weights", {}) if self.rule == "learned" else {}})
+        return self._digest
+
     def summary(self) -> dict:
         """Simulations, the rule, the classifiers and the measured accuracy."""
         names = {h: (getattr(c, "model_", "radius_7.5deg") if self.rule == "learned"
@@ -685,6 +702,12 @@ class MarginFeasibility:
 
     def probability(self, subtask: str, q_deg: NDArray) -> NDArray[np.float64]:
         return self._each(self.base.probability, subtask, q_deg).min(axis=0)
+
+    def digest(self) -> str:
+        """The base model's :meth:`FeasibilityModel.digest` with the margin."""
+        from taskcentric.digest import digest
+
+        return digest({"base": self.base.digest(), "margin_deg": self.margin_deg})
 
     def summary(self) -> dict:
         return {**self.base.summary(), "margin_deg": self.margin_deg}

@@ -72,6 +72,7 @@ from taskcentric.dressing.garment import GownSpec
 from taskcentric.dressing.graph import GraphResult, best_path
 from taskcentric.dressing.policy import DEFAULT_OFFSET, Trajectory, sleeve_trajectory
 from taskcentric.dressing.robot_scene import ROBOT_ARM, DressingScene, person_T_gripper
+from taskcentric.dressing.rom import ArmRangeOfMotion
 from taskcentric.errors import InvalidInputError, UnknownNameError
 from taskcentric.kinematics.dexterity import jlwki
 from taskcentric.kinematics.solvers import make_solver
@@ -502,6 +503,107 @@ def _grid(rom, step: float) -> FloatArray:
     return np.stack([m.ravel() for m in mesh], axis=1)
 
 
+@dataclass(frozen=True)
+class GridCensus:
+    """The middle level's arm-pose grid for one arm and subtask, and how many of its poses
+    each of its rules keeps, in the order it applies them (each count is of the poses the
+    previous rule kept): ``grid`` poses within the joint bounds, ``range_of_motion`` that
+    keep the pose rules too, ``forearm`` the forearm within 30 deg of horizontal, ``body``
+    the arm clear of the body and the wheelchair, ``feasible`` in the policy's feasible
+    set for ``subtask``. The middle level starts only from the ``feasible`` ones."""
+
+    side: str
+    subtask: str
+    step_deg: float
+    grid: int
+    range_of_motion: int
+    forearm: int
+    body: int
+    feasible: int
+
+
+def grid_census(participant, side: str, feasibility: Feasibility, step_deg: float,
+                subtasks: Sequence[str] = ("whole_arm", "forearm", "upper_arm")
+                ) -> dict[str, GridCensus]:
+    """:class:`GridCensus` of each of ``subtasks`` for the ``side`` arm: the rules of
+    :meth:`_PoseScorer.rules` over the grid :func:`optimize_subtask` searches (without the
+    gown's stretch, which only a second arm has), in well under a second."""
+    rom = participant.rom[side]
+    q = _grid(rom, step_deg)
+    counts = [len(q)]
+    q = q[costs.rom_penalty_batch(rom, side, q) == 0]
+    counts.append(len(q))
+    q = q[costs.forearm_rule_excess(q, side) == 0] if len(q) else q
+    counts.append(len(q))
+    q = q[costs.self_collision_depth(participant, side, q) == 0] if len(q) else q
+    counts.append(len(q))
+    return {t: GridCensus(side, t, float(step_deg), *counts,
+                          int(np.count_nonzero(feasibility.feasible(t, q))) if len(q) else 0)
+            for t in subtasks}
+
+
+def require_feasible_poses(participant, feasibility: Feasibility, budget: str | Budget, *,
+                           source: str | None = None) -> dict[str, dict[str, GridCensus]]:
+    """Refuse a participant whose range of motion leaves a sleeve no pose to dress it in.
+
+    A sleeve can be dressed when the grid of :func:`optimize_subtask` holds a feasible
+    pose for ``whole_arm``, or for both ``forearm`` and ``upper_arm`` (the middle level
+    starts only from such poses; with none, the plan would tell the person to take a pose
+    that breaks a rule). Returns the census of every sleeve (:func:`grid_census`).
+
+    Raises:
+        InvalidInputError: naming the participant's rules that leave no pose
+            (``range_of_motion.<side>.rules[i]`` when one rule alone does, the rules
+            together, or the range of motion with what the policy's rules left of it).
+    """
+    b = budget if isinstance(budget, Budget) else get_budget(budget)
+    out: dict[str, dict[str, GridCensus]] = {}
+    for side in participant.sleeves:
+        cs = grid_census(participant, side, feasibility, b.grid_step_deg)
+        out[side] = cs
+        if cs["whole_arm"].feasible or (cs["forearm"].feasible and cs["upper_arm"].feasible):
+            continue
+        raise _no_pose(participant, side, cs, source)
+    return out
+
+
+def _no_pose(participant, side: str, cs: dict[str, GridCensus], source: str | None
+             ) -> InvalidInputError:
+    rom = participant.rom[side]
+    c = cs["whole_arm"]
+    grid = (f"the {c.grid:,} poses of the planner's {c.step_deg:g} deg grid within the "
+            f"{side} arm's joint bounds")
+    where = f"range_of_motion.{side}"
+    if c.range_of_motion == 0 and rom.rules:
+        q = _grid(rom, c.step_deg)
+        alone = [int(np.count_nonzero(costs.rom_penalty_batch(
+            ArmRangeOfMotion(rom.bounds_deg, (r,)), side, q) == 0)) for r in rom.rules]
+        if 0 in alone:
+            j = alone.index(0)
+            return InvalidInputError(f"{where}.rules[{j}]", rom.rules[j].describe(),
+                                     f"a rule that leaves the {side} arm a pose to dress it "
+                                     f"in: alone it keeps none of {grid}", source=source)
+        return InvalidInputError(f"{where}.rules", [r.describe() for r in rom.rules],
+                                 f"rules that leave the {side} arm a pose to dress it in: "
+                                 f"together they keep none of {grid}", source=source)
+    shown = ([r.describe() for r in rom.rules] if rom.rules else
+             {n: list(v) for n, v in rom.bounds_deg.items()})
+    said = f"of {grid}, {c.range_of_motion:,} keep its rules"
+    for n, what in ((c.forearm, f"the forearm within {costs.FOREARM_LIMIT_DEG:g} deg of "
+                                "horizontal (the policy's rule)"),
+                    (c.body, "the arm clear of the body and the wheelchair")):
+        said += f", {n:,} of them {what}"
+        if n == 0:
+            break
+    else:
+        said += ", and the policy's feasible set holds " + ", ".join(
+            f"{cs[t].feasible:,} of those for {t}" for t in ("whole_arm", "forearm",
+                                                               "upper_arm"))
+        said += " (a sleeve needs whole_arm, or forearm and upper_arm)"
+    return InvalidInputError(where, shown, f"a range of motion that leaves the {side} arm a "
+                             f"pose the policy can dress: {said}", source=source)
+
+
 def _seed_for(seed: int, key: str) -> int:
     return (int(seed) * 1_000_003 + zlib.crc32(key.encode())) % (2**31 - 2)
 
@@ -741,6 +843,7 @@ def plan(participant, feasibility: Feasibility, *, budget: str | Budget = "paper
     if not sleeves:
         raise InvalidInputError("participant.sleeves", list(sleeves),
                                 "at least one sleeve the person needs help with")
+    require_feasible_poses(participant, feasibility, b)
     cache: dict[tuple, SubtaskResult] = {}
     pool = None
     if workers > 1:
@@ -867,6 +970,7 @@ def subtask_record(r: SubtaskResult) -> dict:
     }
 
 
-__all__ = ["BUDGETS", "Budget", "Feasibility", "Plan", "RobotProblem", "RobotResult",
-           "SubtaskResult", "finish_candidate", "get_budget", "interpolate", "optimize_robot",
-           "optimize_subtask", "plan", "sequences", "stop_pool", "subtask_record"]
+__all__ = ["BUDGETS", "Budget", "Feasibility", "GridCensus", "Plan", "RobotProblem",
+           "RobotResult", "SubtaskResult", "finish_candidate", "get_budget", "grid_census",
+           "interpolate", "optimize_robot", "optimize_subtask", "plan",
+           "require_feasible_poses", "sequences", "stop_pool", "subtask_record"]

@@ -30,7 +30,7 @@ from taskcentric.dressing.arm import (
 )
 from taskcentric.dressing.rom import ArmRangeOfMotion, PoseRule
 from taskcentric.errors import InvalidInputError, ModelFileError, UnknownNameError
-from taskcentric.fileio import is_file, read_yaml
+from taskcentric.fileio import SMALL_FILE_BYTES, is_file, read_yaml
 from taskcentric.schemas.common import validate
 
 
@@ -129,6 +129,14 @@ def _rom(f, src: str, side: str) -> ArmRangeOfMotion:
                     f"a range overlapping the optimizer's [{lo0:g}, {hi0:g}] deg", source=src)
             bounds[name] = (lo, hi)
     rules = tuple(PoseRule(r.quantity, r.min, r.max, r.note) for r in f.rules)
+    lo, hi = bounds["elbow"]
+    for i, r in enumerate(rules):  # the elbow angle is a bound too: a rule must meet it
+        if r.quantity == "elbow_deg" and ((r.lo is not None and r.lo > hi)
+                                          or (r.hi is not None and r.hi < lo)):
+            raise InvalidInputError(
+                f"range_of_motion.{side}.rules[{i}]", r.describe(),
+                f"a rule that leaves the elbow an angle within its bounds [{lo:g}, {hi:g}] deg",
+                source=src)
     return ArmRangeOfMotion(bounds_deg={n: bounds[n] for n in DOF_NAMES}, rules=rules)
 
 
@@ -153,7 +161,8 @@ def load_participant(path_or_name: str | Path) -> Participant:
             raise UnknownNameError("participant", name, names)
         path = Path(str(resources.files("taskcentric").joinpath(*_FOLDER, f"{name}.yaml")))
     src = str(path)
-    f = validate(ParticipantFile, read_yaml(path, kind="participant file"), src)
+    data = read_yaml(path, kind="participant file", max_bytes=SMALL_FILE_BYTES)
+    f = validate(ParticipantFile, data, src)
     both = _arm(ArmDimensions(), f.arm, src, "arm")
     arms = {"left": _arm(both, f.left_arm, src, "left_arm"),
             "right": _arm(both, f.right_arm, src, "right_arm")}

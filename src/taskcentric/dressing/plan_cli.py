@@ -4,10 +4,13 @@
     taskcentric dressing plan --participant-file me.yaml --workers 2 --budget quick --out out/me
 
 Writes ``DIR/plan.json`` (format ``taskcentric-dressing-plan/1``, the subtasks in
-execution order; see :func:`plan_record`), then, when
+execution order and ``made_for``, the digests of the participant, the feasibility
+model and the code that made it; see :func:`plan_record`), then, when
 :mod:`taskcentric.dressing.plan_views` and :mod:`taskcentric.dressing.instructions`
 are installed, the pictures and ``instructions.html``. Progress goes to stderr;
-Ctrl-C stops the workers and leaves no plan.json.
+Ctrl-C stops the workers and leaves no plan.json. A range of motion that leaves a
+sleeve no feasible pose is refused before anything runs (exit 2, naming the rules;
+:func:`taskcentric.dressing.optimize.require_feasible_poses`).
 """
 
 from __future__ import annotations
@@ -73,13 +76,18 @@ def validation_settings(budget: str, trials: int | None = None, candidates: int 
 
 
 def plan_record(plan, participant, *, file: str | None, feasibility: dict, command: str,
-                pictures: dict | None = None) -> dict:
-    """The plan.json document of an :class:`taskcentric.dressing.optimize.Plan`."""
+                pictures: dict | None = None, model: Any = None,
+                model_file: str | None = None) -> dict:
+    """The plan.json document of an :class:`taskcentric.dressing.optimize.Plan`, bound to
+    what it was made for (``made_for``: :func:`taskcentric.dressing.plan_file.bind`):
+    ``participant`` read from ``file`` (None: built in), the feasibility ``model`` (with
+    ``feasibility``, its summary) read from ``model_file`` (None: the shipped one)."""
     from taskcentric import __version__
     from taskcentric.dressing.optimize import subtask_record
+    from taskcentric.dressing.plan_file import bind
     from taskcentric.dressing.robot_scene import ROBOT_ARM
 
-    return {
+    doc = {
         "format": FORMAT,
         "participant": {"name": participant.name, "file": file},
         "robot_arm": ROBOT_ARM,
@@ -99,6 +107,8 @@ def plan_record(plan, participant, *, file: str | None, feasibility: dict, comma
         "pictures": pictures or {},
         "feasibility": feasibility,
     }
+    return bind(doc, participant, participant_file=file, feasibility=model,
+                feasibility_file=model_file)
 
 
 def _load_feasibility(path: str | None):
@@ -138,8 +148,28 @@ def _pictures(plan_doc: dict, participant, out) -> tuple[dict, list[str]]:
     return pictures, notes
 
 
+def _require_rom(result, person, source: str | None) -> None:
+    """No plan (nor instructions) tells the person to take a pose outside their range of
+    motion: a chosen pose that breaks a rule is refused, naming it (the optimizer keeps
+    one only when nothing else was left, which :func:`require_feasible_poses` rules out)."""
+    from taskcentric.dressing.plan_file import POSE_TOLERANCE_DEG
+    from taskcentric.dressing.rom import violations
+    from taskcentric.errors import InvalidInputError
+
+    for r in result.subtasks:
+        bad = violations(person.rom[r.side], r.side, r.q_deg, tol=POSE_TOLERANCE_DEG)
+        if bad:
+            v = bad[0]
+            raise InvalidInputError(
+                f"range_of_motion.{r.side}", v.limit,
+                f"a range of motion the planner finds a pose within: its best {r.side} "
+                f"{r.subtask} pose has {v.what} = {v.value:.4g} (the rules leave few poses; "
+                "widen them); no plan written",
+                source=source)
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
-    from taskcentric.dressing.optimize import plan
+    from taskcentric.dressing.optimize import plan, require_feasible_poses
     from taskcentric.dressing.participant import load_participant
     from taskcentric.errors import InvalidInputError
     from taskcentric.fileio import atomic_write_text, output_dir
@@ -153,6 +183,9 @@ def cmd_plan(args: argparse.Namespace) -> int:
         from taskcentric.dressing.feasibility import MarginFeasibility
 
         feas = MarginFeasibility(feas, args.feasibility_margin_deg)
+    # before the folder is made: a range of motion that leaves a sleeve no pose is refused
+    # in a second, not after the optimization (which checks it too)
+    require_feasible_poses(person, feas, args.budget, source=args.participant_file)
     out = output_dir(args.out)
     t0 = time.perf_counter()
 
@@ -165,10 +198,17 @@ def cmd_plan(args: argparse.Namespace) -> int:
     result = plan(person, feas, budget=args.budget, seed=args.seed, workers=args.workers,
                   progress=progress, validation=vset)
     command = "taskcentric " + " ".join(sys.argv[1:]) if sys.argv else ""
+    _require_rom(result, person, args.participant_file)
     summary = feas.summary() if hasattr(feas, "summary") else {}
     doc = plan_record(result, person, file=args.participant_file, feasibility=summary,
-                      command=command)
-    pictures, notes = _pictures(doc, person, out)
+                      command=command, model=feas, model_file=args.feasibility)
+    if doc["feasible"]:
+        pictures, notes = _pictures(doc, person, out)
+    else:  # no sheet tells a person to take the poses of a plan that is not feasible
+        (out / "instructions.html").unlink(missing_ok=True)  # nor a stale one from before
+        pictures, notes = [], ["no instructions.html or pictures: the plan is NOT feasible "
+                               "(see plan.json's subtasks); try --budget paper or more "
+                               "--validation-candidates"]
     doc["pictures"] = pictures
     doc["plan_seconds"] = round(time.perf_counter() - t0, 2)
     atomic_write_text(out / "plan.json", json.dumps(doc, indent=1) + "\n")
@@ -186,4 +226,4 @@ def cmd_plan(args: argparse.Namespace) -> int:
     for n in notes:
         print(n)
     print(f"wrote {out / 'plan.json'}")
-    return 0
+    return 0 if doc["feasible"] else 1

@@ -14,7 +14,10 @@ runs, in simulation, what Chapter 4 reports and what its system could not measur
   optimization; ``plans/<name>/plan.json``, pictures, ``instructions.html``),
   the plan's nominal execution in cloth simulation (``cloth_success``), and
   its execution with involuntary arm motion of :data:`ARM_MOTION_DEG` over
-  ``trials`` trials (``execution_success_rate``); ``participants.csv``;
+  ``trials`` trials (``execution_success_rate``); ``participants.csv``. The plan
+  is read back as ``dressing simulate`` reads one
+  (:func:`taskcentric.dressing.plan_file.read_plan`), so a plan the study runs is
+  one that command would run (a plan marked infeasible stops the study, naming it);
 
 then ``report.md`` beside the dissertation's results. Each participant's
 finished result is written to ``plans/<name>/result.json`` at once, so a killed
@@ -194,6 +197,7 @@ def run_participant(name: str, out: Path, size: StudySize, seed: int, workers: i
     """Plan, nominal execution and trials with arm motion for one participant."""
     from taskcentric.cli import main
     from taskcentric.dressing.execution import failure_counts, simulate_plan
+    from taskcentric.dressing.plan_file import read_plan
     from taskcentric.fileio import atomic_write_text
 
     pdir = out / "plans" / name
@@ -204,15 +208,18 @@ def run_participant(name: str, out: Path, size: StudySize, seed: int, workers: i
         progress(f"{name}: planning")
     rc = main(["dressing", "plan", "--participant", name, "--budget", size.plan_budget,
                "--seed", str(seed), "--workers", str(workers), "--out", str(pdir)])
+    if rc == 1:
+        raise TaskcentricError(f"dressing plan for {name} found no feasible plan (see "
+                               f"{pdir / 'plan.json'}); the study stops rather than simulate it")
     if rc != 0:
         raise TaskcentricError(f"dressing plan for {name} exited {rc}")
-    plan = json.loads((pdir / "plan.json").read_text())
+    plan, parsed = read_plan(pdir / "plan.json")
     if progress:
         progress(f"{name}: nominal execution")
-    nominal = simulate_plan(plan, trials=1, arm_motion_deg=0.0, seed=seed, workers=1)
+    nominal = simulate_plan(parsed, trials=1, arm_motion_deg=0.0, seed=seed, workers=1)
     if progress:
         progress(f"{name}: {size.trials} trials with {ARM_MOTION_DEG:g} deg of arm motion")
-    ex = simulate_plan(plan, trials=size.trials, arm_motion_deg=ARM_MOTION_DEG, seed=seed,
+    ex = simulate_plan(parsed, trials=size.trials, arm_motion_deg=ARM_MOTION_DEG, seed=seed,
                        workers=workers)
     subs = plan["subtasks"]
     row = {

@@ -18,7 +18,6 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,6 +34,7 @@ from taskcentric.models.robot import ArmKinematics
 FloatArray = NDArray[np.float64]
 
 FORMAT_VERSION = 1
+MAX_MAP_BYTES = 1024 * 1024 * 1024  # a map file read back is at most 1 GB
 # Goals (voxels x orientations) handed to the IK solver per call.
 _GOALS_PER_CALL = 131_072
 # Attributes that fix what an IK backend answers, by backend (the sweep step first).
@@ -303,15 +303,12 @@ class CapabilityMap:
             "model_hash": np.str_(self.model_hash),
             "version": np.str_(self.version),
         }
-        # a temporary file in the same folder, then a rename: readers never see half a map
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-        try:
-            with os.fdopen(fd, "wb") as f:
-                np.savez_compressed(f, **fields)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        # a temporary file in the same folder, flushed, then a rename: readers never see
+        # half a map; a full disk is an OutputError naming the path
+        from taskcentric.fileio import atomic_output
+
+        with atomic_output(path) as tmp, open(tmp, "wb") as f:
+            np.savez_compressed(f, **fields)
         return path
 
     @classmethod
@@ -327,12 +324,13 @@ class CapabilityMap:
         kinematic description or solver (kind or step) raises ``ModelFileError``
         naming the file and the field that differs.
         """
+        from taskcentric.fileio import open_regular
+
         p = str(path)
-        try:
-            with np.load(p, allow_pickle=False) as z:
+        try:  # a regular file only (a FIFO would hang np.load), of a sane size
+            with open_regular(p, kind="capability map file", max_bytes=MAX_MAP_BYTES) as f, \
+                    np.load(f, allow_pickle=False) as z:
                 d = {k: z[k] for k in z.files}
-        except FileNotFoundError:
-            raise ModelFileError(p, "no such capability map file") from None
         except (OSError, ValueError) as e:
             raise ModelFileError(p, f"not a readable .npz capability map: {e}") from None
         missing = sorted(set(_FIELDS) - set(d))

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from taskcentric.fileio import atomic_output
 from taskcentric.models.scene import Scene
 from taskcentric.tasks.spec import TaskSpec
 from taskcentric.toc.montecarlo import monte_carlo
@@ -95,6 +96,9 @@ def correlation_png(c: Correlation, out: str | Path, *, title: str = "") -> Path
     ax.set_title(title or f"Pearson r = {c.pearson:.2f}, Spearman = {c.spearman:.2f}")
     fig.tight_layout()
     out = Path(out)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    try:
+        with atomic_output(out) as tmp:  # whole or not at all
+            fig.savefig(tmp, format="png", dpi=110)
+    finally:
+        plt.close(fig)
     return out

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric.errors import InvalidInputError
+from taskcentric.fileio import atomic_output
 from taskcentric.models.scene import Scene
 from taskcentric.tasks.spec import TaskSpec
 from taskcentric.toc.scoring import TocScorer
@@ -89,6 +90,9 @@ def robustness_map_png(rmap: RobustnessMap, out: str | Path, *, title: str = "")
     if title:
         fig.suptitle(title, y=1.04)
     out = Path(out)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
-    plt.close(fig)
+    try:
+        with atomic_output(out) as tmp:  # whole or not at all
+            fig.savefig(tmp, format="png", dpi=110, bbox_inches="tight")
+    finally:
+        plt.close(fig)
     return out

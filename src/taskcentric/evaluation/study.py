@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import hashlib
+import io
 import json
 import time
 from collections.abc import Callable, Sequence
@@ -32,6 +33,7 @@ from numpy.typing import NDArray
 from taskcentric import __version__
 from taskcentric.errors import InvalidInputError
 from taskcentric.evaluation.methods import METHODS
+from taskcentric.fileio import atomic_output, atomic_write_text
 
 BED_TASKS = ("shaving", "feeding", "wiping_mouth", "cleaning_arms", "cleaning_legs",
              "scratching_upper_arm_left", "scratching_upper_arm_right",
@@ -366,12 +368,14 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
                   extras: dict[str, Any] | None = None) -> None:
     order = {m: i for i, m in enumerate(METHODS)}
     rows = sorted(rows, key=lambda r: (r["env"], r["task"], order[r["method"]]))
-    with open(out / "results.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=CSV_COLUMNS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: r.get(k) for k in CSV_COLUMNS})
-    (out / "pooled.json").write_text(json.dumps(pooled, indent=2))
+    # every file whole or not at all; report.md, which links the others, comes last
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: r.get(k) for k in CSV_COLUMNS})
+    atomic_write_text(out / "results.csv", buf.getvalue())
+    atomic_write_text(out / "pooled.json", json.dumps(pooled, indent=2))
     figs = _bar_charts(out, rows)
     has_robust = "toc_robust" in pooled
 
@@ -447,7 +451,7 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
                   "Goals reached by TOC's configurations as the person's position moves "
                   "(+-0.35 m, 5 cm grid, exact models, no robot error).", ""]
         lines += [f"![{k}]({v})" for k, v in sorted(maps.items())] + [""]
-    (out / "report.md").write_text("\n".join(lines))
+    atomic_write_text(out / "report.md", "\n".join(lines))
 
 
 def _differences(rows: list[dict[str, Any]], pooled: dict[str, dict[str, Any]]) -> list[str]:
@@ -542,7 +546,10 @@ def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
                   frameon=False)
         fig.tight_layout()
         name = f"success_{env}.png"
-        fig.savefig(out / name, dpi=120)
-        plt.close(fig)
+        try:
+            with atomic_output(out / name) as tmp:
+                fig.savefig(tmp, format="png", dpi=120)
+        finally:
+            plt.close(fig)
         figs[env] = name
     return figs

@@ -59,7 +59,7 @@ from typing import Any, Literal
 import mujoco
 
 from taskcentric.errors import InvalidInputError, UnknownNameError
-from taskcentric.fileio import is_file, read_yaml
+from taskcentric.fileio import SMALL_FILE_BYTES, is_file, read_yaml
 from taskcentric.models import furniture as fu
 from taskcentric.schemas.common import validate
 
@@ -194,7 +194,8 @@ def load_room(name_or_path: str | os.PathLike[str]) -> Room:
         path = ROOMS_DIR / f"{text}.yaml"
     elif not path.suffix and os.sep not in text and not is_file(path):
         raise UnknownNameError("room", text, list_rooms())
-    return room_from_dict(read_yaml(path, kind="room file"), source=str(path))
+    data = read_yaml(path, kind="room file", max_bytes=SMALL_FILE_BYTES)
+    return room_from_dict(data, source=str(path))
 
 
 def room_from_dict(data: object, *, source: str = "<dict>") -> Room:

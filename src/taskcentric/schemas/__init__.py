@@ -2,7 +2,8 @@
 
 One model per format: ``task``, ``person``, ``room``, ``robot``, ``participant``
 (the YAML files a user writes; ``participant`` is dressing's seated person) and
-``result``, ``lookup`` (the JSON files taskcentric writes and reads back).
+``result``, ``lookup``, ``plan`` (the JSON files taskcentric writes and reads back;
+``plan`` is dressing's ``plan.json``).
 :func:`json_schemas` gives a JSON Schema per format for editors (``taskcentric
 schema export --out DIR``).
 """
@@ -23,6 +24,7 @@ FORMATS: dict[str, tuple[str, str]] = {
     "result": ("taskcentric.schemas.result", "ResultFile"),
     "lookup": ("taskcentric.schemas.lookup", "LookupFile"),
     "participant": ("taskcentric.schemas.participant", "ParticipantFile"),
+    "plan": ("taskcentric.schemas.plan", "PlanFile"),
 }
 
 

@@ -95,11 +95,24 @@ class PoseRuleFile(FileModel):
         return self
 
 
+def _compatible(rules: list[PoseRuleFile]) -> list[PoseRuleFile]:
+    """Rules on one quantity must leave it a value: the largest min <= the smallest max."""
+    for q in dict.fromkeys(r.quantity for r in rules):
+        mins = [(r.min, i) for i, r in enumerate(rules) if r.quantity == q and r.min is not None]
+        maxs = [(r.max, i) for i, r in enumerate(rules) if r.quantity == q and r.max is not None]
+        if mins and maxs and max(mins)[0] > min(maxs)[0]:
+            (lo, i), (hi, j) = max(mins), min(maxs)
+            raise ValueError(f"rules that leave {q} a value (rules[{i}]: >= {lo:g} and "
+                             f"rules[{j}]: <= {hi:g} together allow none)")
+    return rules
+
+
 class ArmRangeFile(FileModel):
     """One arm's range of motion."""
 
     joint_bounds_deg: JointBoundsFile | None = None
-    rules: list[PoseRuleFile] = Field(default_factory=list, max_length=32)
+    rules: Annotated[list[PoseRuleFile], AfterValidator(_compatible)] = Field(
+        default_factory=list, max_length=32)
 
 
 class RangeOfMotionFile(FileModel):

@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric.errors import UnknownNameError
-from taskcentric.fileio import load_yaml, read_yaml
+from taskcentric.fileio import SMALL_FILE_BYTES, load_yaml, read_yaml
 from taskcentric.schemas.common import validate
 from taskcentric.schemas.task import CONVENTIONS, TaskFile
 from taskcentric.spatial import make_transform, matrix_to_quat_xyzw, quat_xyzw_to_matrix, rot_z
@@ -172,7 +172,7 @@ def _load_task_cached(name_or_path: str) -> TaskSpec:
     if name_or_path.endswith((".yaml", ".yml")) or "/" in name_or_path:
         path = Path(name_or_path)
         src = str(path)
-        d = read_yaml(path, kind="task file")
+        d = read_yaml(path, kind="task file", max_bytes=SMALL_FILE_BYTES)
     else:
         if name_or_path not in list_tasks():
             raise UnknownNameError("task", name_or_path, list_tasks())

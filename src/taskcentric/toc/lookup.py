@@ -18,16 +18,21 @@ only, :meth:`ConfigLookup.fit` returns ``self`` and sets the ``*_`` attributes,
 writes JSON (never pickle) with the package version.
 
 A lookup fitted on a store carries the store's :class:`~taskcentric.digest.Problem`
-and the room's configuration bounds; the file carries a SHA-256 ``checksum`` of
-everything else in it. :meth:`ConfigLookup.load` refuses a file whose checksum does
-not match (edited by hand or damaged), one built for a task, room, person or
-robot that now reads differently or by another taskcentric version (saying what
-differs), and one whose configurations are non-finite or outside the recorded
-bounds: ``toc query`` never answers from it.
+and the room's configuration bounds; the file carries a ``checksum`` of everything
+else in it: a SHA-256 in a file users share (``toc build --out``), an HMAC-SHA256
+under the installation's key (:mod:`taskcentric.cache_key`) in a cache, which
+nobody without the key can recompute after an edit. :meth:`ConfigLookup.load`
+refuses a file whose checksum does not match (edited by hand or damaged), one
+built for another problem than the caller asks for (``problem=``: a lookup copied
+under another cache name), one built for a task, room, person or robot that now
+reads differently or by another taskcentric version (saying what differs), and
+one whose configurations are non-finite or outside the recorded bounds: ``toc
+query`` and the bedside system never answer from it.
 """
 
 from __future__ import annotations
 
+import hmac
 import json
 import math
 from collections.abc import Mapping, Sequence
@@ -46,6 +51,7 @@ from taskcentric.digest import (
     ProblemMismatchError,
     current_problem,
     differences,
+    keyed_digest,
     text_digest,
 )
 from taskcentric.errors import InvalidInputError, ModelFileError, TaskcentricError
@@ -207,8 +213,10 @@ class ConfigLookup(BaseEstimator):
         return [self.results_[i] for i in self.predict_index(X)]
 
     # ------------------------------------------------------------------ files
-    def save(self, path: str | Path) -> None:
-        """Write the lookup as JSON with its checksum (atomically: a crash leaves the old file)."""
+    def save(self, path: str | Path, *, key: bytes | None = None) -> None:
+        """Write the lookup as JSON with its checksum (atomically: a crash leaves the old
+        file): a SHA-256, or with ``key`` (a cache's: :mod:`taskcentric.cache_key`) an
+        HMAC-SHA256 that only :meth:`load` with the same key accepts."""
         from taskcentric.fileio import atomic_write_text
 
         self._check_fitted()
@@ -226,22 +234,33 @@ class ConfigLookup(BaseEstimator):
             "results": self.results_,
         }
         doc = json.loads(json.dumps(doc))  # the checksum is of what load will read
-        doc["checksum"] = _checksum(doc)
+        doc["checksum"] = _checksum(doc, key)
         atomic_write_text(path, json.dumps(doc))
 
     @classmethod
-    def load(cls, path: str | Path, *, check_inputs: bool = True) -> ConfigLookup:
+    def load(cls, path: str | Path, *, check_inputs: bool = True, problem: Problem | None = None,
+             key: bytes | None = None) -> ConfigLookup:
         """Read a file written by :meth:`save`, check it and rebuild the index.
 
+        Args:
+            path: the lookup file.
+            check_inputs: compare the recorded task, room, person and robot with how
+                they read now (an input whose file is gone is not compared), and the
+                taskcentric version with this one.
+            problem: the problem the caller asks for; the lookup must record exactly
+                this one (its digest), whatever it was called or where it was found.
+                Given, it replaces ``check_inputs`` (it was made from the inputs now).
+            key: the cache key the file was saved with; without it, only a plain
+                SHA-256 checksum (a shared file) is accepted.
+
         Refused (``ModelFileError``, or ``ProblemMismatchError`` saying what differs):
-        not a lookup, an older format, a checksum that does not match, configurations
-        non-finite or outside the recorded bounds, and, with ``check_inputs``, a
-        task, room, person or robot that reads differently now than when it was
-        built (an input whose file is gone is not compared) or another taskcentric
-        version.
+        not a regular file, not a lookup, an older format, a checksum that does not
+        match or is not of the kind asked for, configurations non-finite or outside
+        the recorded bounds, another problem than ``problem``, and, with
+        ``check_inputs``, inputs or a version that differ now.
         """
         p = Path(path)
-        if not p.is_file():
+        if not p.exists():  # anything else (a FIFO, a folder) is refused by read_json
             raise ModelFileError(
                 str(p), "no such lookup file (write one with 'taskcentric toc build')"
             )
@@ -260,9 +279,7 @@ class ConfigLookup(BaseEstimator):
                 f"{doc.get('version', '?')}); this taskcentric {__version__} reads "
                 f"{FORMAT_VERSION}; {REBUILD_OTHER}",
             )
-        if doc.get("checksum") != _checksum(doc):
-            what = "has no checksum" if "checksum" not in doc else "does not match its checksum"
-            raise ModelFileError(str(p), f"{what}: edited by hand or damaged; {REBUILD}")
+        _check_checksum(doc, key, str(p))
         validate(LookupFile, doc, str(p))  # the fields' types, finite numbers
         try:
             X = np.array(doc["X"], dtype=float).reshape(len(doc["X"]), len(doc["feature_names"]))
@@ -270,12 +287,18 @@ class ConfigLookup(BaseEstimator):
             raise ModelFileError(
                 str(p), f"field 'X' is not a list of {len(doc['feature_names'])}-number rows"
             ) from None
-        problem, bounds = None, None
+        wanted, problem, bounds = problem, None, None
+        if doc.get("problem") is None and wanted is not None:
+            raise ModelFileError(str(p), "records no problem, so it cannot show it was built "
+                                         f"for this one ({wanted.kind}); {REBUILD}")
         if doc.get("problem") is not None:
             try:
                 problem = Problem.from_json(doc["problem"])
             except (TypeError, ValueError, OverflowError) as e:
                 raise ModelFileError(str(p), f"field 'problem': {e}; {REBUILD}") from None
+            if wanted is not None and problem.digest != wanted.digest:
+                raise ProblemMismatchError(str(p), differences(problem, wanted), "this lookup",
+                                           REBUILD_OTHER)
             room = problem.contents.get("room") if isinstance(problem.contents, dict) else None
             params = room.get("parameters") if isinstance(room, dict) else None
             if isinstance(params, dict):  # the features are the room's uncontrollable DoFs
@@ -285,7 +308,7 @@ class ConfigLookup(BaseEstimator):
                     raise ModelFileError(str(p), f"field 'feature_names' {doc['feature_names']} "
                                                  f"are not the room's uncontrollable parameters "
                                                  f"{sampled}; {REBUILD}")
-            if check_inputs:
+            if check_inputs and wanted is None:
                 found = differences(problem, current_problem(problem))
                 if found:
                     raise ProblemMismatchError(str(p), found, "this lookup", REBUILD_OTHER)
@@ -307,10 +330,32 @@ class ConfigLookup(BaseEstimator):
             raise ModelFileError(str(p), str(e)) from None
 
 
-def _checksum(doc: Mapping[str, Any]) -> str:
+def _checksum(doc: Mapping[str, Any], key: bytes | None = None) -> str:
     body = {k: v for k, v in doc.items() if k != "checksum"}
     text = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    if key is not None:
+        return "hmac-sha256:" + keyed_digest(key, text)
     return "sha256:" + text_digest(text)
+
+
+def _check_checksum(doc: Mapping[str, Any], key: bytes | None, source: str) -> None:
+    """Refuse a lookup whose checksum is missing, of another kind than ``key`` asks for
+    (keyed in a cache, plain in a shared file) or does not match its content."""
+    got = doc.get("checksum")
+    keyed = isinstance(got, str) and got.startswith("hmac-sha256:")
+    if got is None:
+        raise ModelFileError(source, f"has no checksum: edited by hand or damaged; {REBUILD}")
+    if key is not None and not keyed:
+        raise ModelFileError(source, "has a plain checksum, not this installation's cache "
+                                     "key's: it was not written into this cache by taskcentric")
+    if key is None and keyed:
+        raise ModelFileError(source, "is a cache entry signed with its installation's key, "
+                                     "which cannot be checked here; write a lookup to share "
+                                     "with 'taskcentric toc build --out'")
+    want = _checksum(doc, key)
+    if not isinstance(got, str) or not hmac.compare_digest(got.encode(), want.encode()):
+        raise ModelFileError(source, f"does not match its checksum: edited by hand or "
+                                     f"damaged; {REBUILD}")
 
 
 def describe(problem: Problem) -> dict[str, str]:

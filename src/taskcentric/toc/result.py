@@ -179,7 +179,7 @@ def read_result(path: str | Path) -> dict[str, Any]:
     from taskcentric.schemas.result import ResultFile
 
     p = Path(path)
-    if not p.is_file():
+    if not p.exists():  # anything else (a FIFO, a folder) is refused by read_json
         raise ModelFileError(
             str(p), "no such result file (write one with 'taskcentric toc optimize ... --out DIR')"
         )

@@ -7,10 +7,12 @@ offline sweep of ``toc build``, or the Chapter 2 study). Two tables::
                                                   component.<name> row per
                                                   component, content.<name>
                                                   (canonical JSON, for messages),
-                                                  label.<name>, created
+                                                  label.<name>, created; rows =
+                                                  hmac-sha256 in a cache's store
     samples  (key TEXT PRIMARY KEY, params JSON,  one finished result per key, with
               result JSON, seconds REAL,          checksum = SHA-256 of the store's
-              finished TEXT, checksum TEXT)       digest, key, params and result
+              finished TEXT, checksum TEXT)       digest, key, params and result (a
+                                                  cache's: HMAC-SHA256 under its key)
 
 What a store promises, and how it keeps the promise:
 
@@ -28,15 +30,26 @@ What a store promises, and how it keeps the promise:
   the first one finished, so two identical builds compute each sample once;
   ``wait=False`` refuses instead (:class:`StoreBusyError`). The kernel drops the
   lock when its holder dies, also by ``kill -9``. Readers do not lock (WAL).
-* **Nothing half-written.** A new store is created beside its path and renamed
-  into place with its meta rows; every :meth:`ResultStore.put` commits at once
-  (WAL journal), so a killed run loses only the work still in flight and rerunning
-  the same command skips what is stored.
+* **Nothing half-written.** A new store is created beside its path (with a rollback
+  journal, so a write that fails fails its commit instead of staying behind in a
+  WAL file), read back, and only then renamed into place with its meta rows: a
+  full disk or a kill while creating leaves no store under its name, and the next
+  run starts afresh. Every :meth:`ResultStore.put` commits at once (WAL journal),
+  so a killed run loses only the work still in flight and rerunning the same
+  command skips what is stored. SQLite's "database or disk is full" and its
+  write errors are an :class:`~taskcentric.errors.OutputError` naming the store
+  and why (the disk is full, a file-size limit), not "damaged".
 * **Damage is found, not served.** A file that is not SQLite, is truncated or
   fails SQLite's ``quick_check`` is a :class:`~taskcentric.errors.ModelFileError`
   naming it, at open or at any later query; a row whose checksum does not match
   (edited by hand, or copied from another store) is refused naming its key and
   how to drop it (it is recomputed on the next run).
+* **A cache's store is signed.** Opened with ``key`` (the installation's cache key,
+  :mod:`taskcentric.cache_key`), each row's checksum is an HMAC-SHA256 that nobody
+  without the key can recompute after an edit; with ``untrusted="rebuild"`` a
+  store that fails any check (damaged, another problem, unsigned or wrongly signed
+  rows) is deleted under the lock, with a message, and built afresh instead of
+  refused.
 """
 
 from __future__ import annotations
@@ -44,19 +57,22 @@ from __future__ import annotations
 import json
 import os
 import shlex
+import shutil
 import sqlite3
+import stat
 import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from taskcentric.digest import (
     Problem,
     ProblemMismatchError,
     differences,
+    keyed_digest,
     sweep_problem,
     text_digest,
 )
@@ -82,6 +98,13 @@ CREATE TABLE IF NOT EXISTS samples (
 """
 REBUILD = "delete it (or use another --store) and rerun to rebuild it"
 BUSY_TIMEOUT_S = 30.0  # SQLite's own wait for a reader during a checkpoint
+KEYED_ROWS = "hmac-sha256"  # meta 'rows': the rows' checksums are keyed (a cache's store)
+# SQLite's extended I/O error codes of a write that failed (a full disk or a size limit)
+_WRITE_ERRORS = ("WRITE", "FSYNC", "TRUNCATE", "SHMSIZE", "SHMMAP", "DIR_FSYNC")
+
+
+class StoreLockedError(ModelFileError):
+    """SQLite reports the store busy or locked (another connection in the way): try again."""
 
 
 class StoreBusyError(TaskcentricError):
@@ -146,7 +169,9 @@ class StoreLock:
         try:
             fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as e:
-            raise OutputError(str(self.path), e.strerror or str(e)) from None
+            from taskcentric.fileio import output_error
+
+            raise output_error(self.path, e) from None
         if fcntl is not None:
             deadline = None if isinstance(self.wait, bool) else time.monotonic() + self.wait
             told = False
@@ -169,8 +194,11 @@ class StoreLock:
                 except BaseException:
                     os.close(fd)
                     raise
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"pid {os.getpid()} ({_command()})\n".encode(), 0)
+        try:  # who holds it, for a waiting writer's message; a full disk only loses that
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"pid {os.getpid()} ({_command()})\n".encode(), 0)
+        except OSError:
+            pass
         self._fd = fd
         _HELD.add(key)
         return self
@@ -218,6 +246,12 @@ class ResultStore:
             :class:`StoreLock`).
         legacy_ok: read a store written before problems were recorded (no digest,
             no checksums) as it is; reading only, for reports on old studies.
+        key: a cache's key (:func:`~taskcentric.cache_key.installation_key`): rows are
+            signed with it (HMAC-SHA256) and must carry its signature.
+        untrusted: what a writer does with an existing store that fails a check
+            (damaged, built for another problem, rows unsigned or wrongly signed):
+            ``"refuse"`` it (a user's store: they decide), or ``"rebuild"`` it (a
+            cache: it is deleted, saying why on stderr, and made afresh).
 
     Raises:
         ModelFileError: no such store (reading), not a store, damaged, truncated,
@@ -225,6 +259,8 @@ class ResultStore:
             store from before digests were recorded.
         ProblemMismatchError: opened for another problem.
         StoreBusyError: another process writes it and ``wait`` ran out.
+        OutputError: it cannot be written (the disk is full, a file-size limit, no
+            permission), naming the file.
     """
 
     def __init__(
@@ -241,6 +277,8 @@ class ResultStore:
         seed: int | None = None,
         method: str = "toc_robust",
         max_configs: int = 2,
+        key: bytes | None = None,
+        untrusted: Literal["refuse", "rebuild"] = "refuse",
     ) -> None:
         if task is not None or env is not None:
             if problem is not None or None in (task, env, budget, seed):
@@ -250,6 +288,9 @@ class ResultStore:
                                     max_configs=max_configs, seed=seed)
         self.path = Path(path)
         self.writable = problem is not None
+        self._key = key
+        if untrusted not in ("refuse", "rebuild"):
+            raise TaskcentricError(f"untrusted={untrusted!r}: 'refuse' or 'rebuild'")
         self.problem: Problem | None = None
         self._legacy = False
         self._select = _SELECT
@@ -262,7 +303,13 @@ class ResultStore:
                 self._open_for_reading(legacy_ok)
             else:
                 self._lock = StoreLock(self.path, wait=wait).acquire()
-                self._open_for_writing(problem)
+                try:
+                    self._open_for_writing(problem)
+                except (ModelFileError, ProblemMismatchError) as e:
+                    if untrusted != "rebuild" or isinstance(e, StoreLockedError):
+                        raise
+                    self._discard(e)
+                    self._open_for_writing(problem)
         except BaseException:
             self.close()
             raise
@@ -285,6 +332,7 @@ class ResultStore:
             raise ModelFileError(
                 str(self.path), "records no problem (it was never written by a taskcentric run)"
             )
+        self._check_signed(meta)
         self.verify()
 
     def _open_for_writing(self, problem: Problem) -> None:
@@ -299,9 +347,50 @@ class ResultStore:
         assert recorded is not None
         self.problem = recorded
         self.check(problem)
+        self._check_signed(self.meta)
         self.verify()
 
+    def _check_signed(self, meta: Mapping[str, str]) -> None:
+        """A store opened with a key must say its rows are keyed; one whose rows are
+        keyed cannot be checked without the key."""
+        keyed = meta.get("rows") == KEYED_ROWS
+        if self._key is not None and not keyed:
+            raise ModelFileError(str(self.path), "its rows are not signed with this "
+                                                 "installation's cache key: it was not "
+                                                 "written into this cache by taskcentric")
+        if self._key is None and keyed:
+            raise ModelFileError(str(self.path), "is a cache's store: its rows are signed "
+                                                 "with its installation's key, which cannot "
+                                                 "be checked here")
+
+    def _discard(self, why: TaskcentricError) -> None:
+        """Delete an untrusted store (under the writer lock), saying why on stderr."""
+        if self._db is not None:
+            try:
+                self._db.close()
+            except sqlite3.Error:
+                pass
+            self._db = None
+        self.problem = None
+        print(f"taskcentric: not trusting {self.path} ({_reason(why, self.path)}); "
+              "deleting it and building it afresh", file=sys.stderr, flush=True)
+        for p in _sqlite_files(self.path):
+            try:
+                p.unlink(missing_ok=True)
+            except OSError as e:
+                from taskcentric.fileio import output_error
+
+                raise output_error(p, e) from None
+
     def _connect(self, *, writer: bool) -> None:
+        try:
+            mode = os.stat(self.path).st_mode
+        except OSError:
+            mode = None
+        if mode is not None and not stat.S_ISREG(mode):  # a FIFO would hang SQLite's read
+            raise ModelFileError(
+                str(self.path), "is not a regular file (a folder, a FIFO or a device); "
+                "expected a result store (an SQLite file)")
         if self.path.is_file() and self.path.stat().st_size == 0:
             raise ModelFileError(
                 str(self.path), f"is empty (0 bytes): truncated, not a result store; {REBUILD}"
@@ -323,7 +412,7 @@ class ResultStore:
             if writer:
                 self._q("PRAGMA journal_mode=WAL")
         except sqlite3.Error as e:
-            raise self._damaged(e) from None
+            raise self._sqlite_error(e) from None
 
     def _check_file(self) -> None:
         problems = [r[0] for r in self._q("PRAGMA quick_check").fetchall()]
@@ -348,27 +437,55 @@ class ResultStore:
             )
 
     def _create(self, problem: Problem) -> None:
-        """A new store, bound to ``problem``, renamed into place complete (under the lock)."""
+        """A new store, bound to ``problem``, renamed into place complete (under the lock).
+
+        The temporary store uses a rollback journal: a write that fails (a full disk)
+        fails the commit, where in WAL mode the rows could stay in the WAL file, which
+        the rename would leave behind. It is read back before it is renamed.
+        """
         d = self.path.parent
         for stale in d.glob(f".{self.path.name}.new-*"):  # left by a run killed while creating
             stale.unlink(missing_ok=True)
         tmp = d / f".{self.path.name}.new-{os.getpid()}"
+        rows = _meta_rows(problem, keyed=self._key is not None)
         try:
             db = sqlite3.connect(tmp, isolation_level=None)
             try:
-                db.executescript(_SCHEMA)
-                db.execute("PRAGMA journal_mode=WAL")
+                db.execute("PRAGMA journal_mode=DELETE")
+                db.execute("PRAGMA synchronous=FULL")
                 db.execute("BEGIN IMMEDIATE")
-                db.executemany("INSERT INTO meta VALUES (?, ?)", _meta_rows(problem))
+                for stmt in _SCHEMA.strip().split(";"):
+                    if stmt.strip():
+                        db.execute(stmt)
+                db.executemany("INSERT INTO meta VALUES (?, ?)", rows)
                 db.execute("COMMIT")
             finally:
                 db.close()
+            check = sqlite3.connect(f"{tmp.resolve().as_uri()}?mode=ro", uri=True)
+            try:
+                ok = check.execute("PRAGMA quick_check").fetchone()[0] == "ok"
+                n = check.execute("SELECT COUNT(*) FROM meta").fetchone()[0]
+            finally:
+                check.close()
+            if not ok or n != len(rows):
+                raise OutputError(str(self.path), "the new store did not read back whole "
+                                                  "(is the disk full or failing?)")
             with open(tmp, "rb+") as f:
                 os.fsync(f.fileno())
             os.replace(tmp, self.path)
-        except (OSError, sqlite3.Error) as e:
-            tmp.unlink(missing_ok=True)
-            raise OutputError(str(self.path), getattr(e, "strerror", None) or str(e)) from None
+        except OSError as e:
+            _remove(_sqlite_files(tmp))
+            if isinstance(e, OutputError):
+                raise
+            from taskcentric.fileio import output_error
+
+            raise output_error(self.path, e) from None
+        except sqlite3.Error as e:
+            _remove(_sqlite_files(tmp))
+            raise self._sqlite_error(e) from None
+        except BaseException:
+            _remove(_sqlite_files(tmp))
+            raise
 
     def _record(self, problem: Problem) -> None:
         """Bind a store with no meta rows; race-free (IMMEDIATE, OR IGNORE, re-read)."""
@@ -384,7 +501,8 @@ class ResultStore:
                     f"are gone); it can no longer say what it holds: {REBUILD}",
                 )
             self._q("DELETE FROM meta")  # partial rows of an empty store: nothing to keep
-            self._db.executemany("INSERT OR IGNORE INTO meta VALUES (?, ?)", _meta_rows(problem))
+            self._db.executemany("INSERT OR IGNORE INTO meta VALUES (?, ?)",
+                                 _meta_rows(problem, keyed=self._key is not None))
             self._q("COMMIT")
         except BaseException:
             self._q("ROLLBACK")
@@ -552,12 +670,20 @@ class ResultStore:
         try:
             return self._db.execute(sql, args)
         except sqlite3.Error as e:
-            raise self._damaged(e) from None
+            raise self._sqlite_error(e) from None
 
-    def _damaged(self, e: sqlite3.Error) -> ModelFileError:
+    def _sqlite_error(self, e: sqlite3.Error) -> TaskcentricError:
+        """SQLite's error as ours: a write that failed is an OutputError (a full disk, a
+        size limit), busy a StoreLockedError, anything else damage, all naming the file."""
         text = str(e)
+        name = str(getattr(e, "sqlite_errorname", "") or "")
+        if name == "SQLITE_FULL" or "database or disk is full" in text:
+            return OutputError(str(self.path), f"the disk is full (SQLite: {text})")
+        if name.startswith("SQLITE_IOERR_") and name.removeprefix("SQLITE_IOERR_") in (
+                _WRITE_ERRORS):
+            return OutputError(str(self.path), _write_failure(self.path, f"{text}, {name}"))
         if "locked" in text or "busy" in text:
-            return ModelFileError(str(self.path), f"is busy ({text}); try again")
+            return StoreLockedError(str(self.path), f"is busy ({text}); try again")
         if "unable to open" in text:
             return ModelFileError(str(self.path), f"cannot be opened ({text})")
         return ModelFileError(
@@ -576,7 +702,10 @@ class ResultStore:
 
     def _checksum(self, key: str, params: str, result: str) -> str:
         digest = self.problem.digest if self.problem is not None else ""
-        return text_digest(f"{digest}\n{key}\n{params}\n{result}")
+        text = f"{digest}\n{key}\n{params}\n{result}"
+        if self._key is not None:
+            return f"{KEYED_ROWS}:{keyed_digest(self._key, text)}"
+        return text_digest(text)
 
     def _check_writable(self) -> None:
         if not self.writable:
@@ -596,9 +725,11 @@ class ResultStore:
             ) from None
 
 
-def _meta_rows(problem: Problem) -> list[tuple[str, str]]:
+def _meta_rows(problem: Problem, *, keyed: bool = False) -> list[tuple[str, str]]:
     rows = [("schema", SCHEMA_VERSION), ("kind", problem.kind), ("digest", problem.digest),
             ("created", _now())]
+    if keyed:
+        rows.append(("rows", KEYED_ROWS))
     rows += [(f"component.{k}", v) for k, v in problem.components.items()]
     rows += [(f"content.{k}", json.dumps(v)) for k, v in problem.contents.items()]
     rows += [(f"label.{k}", v) for k, v in problem.labels.items()]
@@ -612,3 +743,40 @@ _SELECT_LEGACY = "SELECT key, params, result, seconds, finished, NULL FROM sampl
 
 def _now() -> str:
     return datetime.now(UTC).isoformat(timespec="seconds")
+
+
+def _sqlite_files(path: Path) -> list[Path]:
+    """A database and the journal, WAL and shared-memory files SQLite keeps beside it."""
+    return [path] + [path.with_name(path.name + s) for s in ("-journal", "-wal", "-shm")]
+
+
+def _remove(paths: Iterable[Path]) -> None:
+    for p in paths:
+        try:
+            p.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
+def _reason(e: TaskcentricError, path: Path) -> str:
+    text = str(e)
+    return text.removeprefix(f"{path}: ")
+
+
+def _write_failure(path: Path, sqlite_says: str) -> str:
+    """Why writing ``path`` failed, as far as can be told: a file-size limit, a full disk."""
+    try:
+        import resource
+
+        limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+        if limit != resource.RLIM_INFINITY:
+            return (f"a file-size limit (ulimit -f) of {limit} bytes stops it growing "
+                    f"(SQLite: {sqlite_says})")
+    except (ImportError, OSError, ValueError):
+        pass
+    try:
+        if shutil.disk_usage(path.parent).free < 1024 * 1024:
+            return f"the disk is full (SQLite: {sqlite_says})"
+    except OSError:
+        pass
+    return f"writing it failed: the disk may be full or failing (SQLite: {sqlite_says})"

@@ -2,8 +2,10 @@
 
     taskcentric bedside serve --room bed --person mannequin --port 8765
 
-prints the page's link with a one-time token (the first line with ``http://``),
-then runs until Ctrl-C, which stops every motion and the server. TOC's lookup
+prints the page's link with the session's token (the first line with ``http://``;
+every page opened with it, and each reconnection, uses the same token until the
+server stops), then runs until Ctrl-C or SIGTERM, either of which stops every
+motion and the server, prints ``stopped: ...`` and exits 0. TOC's lookup
 for a task is built the first time the task is started (the page shows its
 progress) and cached; ``--budget quick`` (the default) builds in seconds to a
 minute, ``paper`` in minutes.
@@ -26,7 +28,8 @@ def add_serve_parser(sub: Any) -> None:
     who.add_argument("--person", default=None, help="built-in person (default: mannequin)")
     who.add_argument("--person-file", type=ca.path_arg, help="a person file instead")
     s.add_argument("--host", default="127.0.0.1",
-                   help="address to listen on (default 127.0.0.1; another needs --allow-remote)")
+                   help="address to listen on (default 127.0.0.1; ::1 for IPv6 loopback; "
+                   "another needs --allow-remote)")
     s.add_argument("--port", type=ca.int_in(0, 65535, "a port number"), default=8765,
                    help="TCP port (default 8765; 0 picks a free one)")
     s.add_argument("--allow-remote", action="store_true",

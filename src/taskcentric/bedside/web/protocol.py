@@ -21,7 +21,8 @@ and never acted on):
   :data:`CONNECTION_DEADMAN_S` of silence).
 
 Every message may carry an ``id`` (a whole number) that the server's ``ack``
-or ``error`` repeats.
+or ``error`` repeats. A key repeated in an object is refused (``error``), never
+resolved to one of its values.
 
 Server -> page: ``welcome``, ``state`` (every control cycle), ``pressure``
 (once a second), ``ack``, ``error``, ``pong``, ``role``.
@@ -184,6 +185,26 @@ class ProtocolError(ValueError):
         self.msg_id = msg_id
 
 
+class _DuplicateKey(Exception):
+    def __init__(self, key: str) -> None:
+        super().__init__(key)
+        self.key = key
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """``json.loads``'s object hook: the object, or :class:`_DuplicateKey` (JSON allows
+    a repeated key and Python keeps the last one, which another reader of the same
+    text need not)."""
+    out = dict(pairs)
+    if len(out) != len(pairs):
+        seen: set[str] = set()
+        for k, _ in pairs:
+            if k in seen:
+                raise _DuplicateKey(k)
+            seen.add(k)
+    return out
+
+
 def parse_message(text: str | bytes) -> BaseModel:
     """Validate one text frame; a :class:`ProtocolError` naming the problem otherwise."""
     if isinstance(text, bytes):
@@ -191,7 +212,10 @@ def parse_message(text: str | bytes) -> BaseModel:
     if len(text.encode("utf-8", "replace")) > MAX_MESSAGE_BYTES:
         raise ProtocolError(f"message longer than {MAX_MESSAGE_BYTES} bytes")
     try:
-        raw = json.loads(text)
+        raw = json.loads(text, object_pairs_hook=_unique_keys)
+    except _DuplicateKey as e:
+        raise ProtocolError(f"duplicate key {e.key[:60]!r}: a key may appear once in an "
+                            "object") from None
     except (ValueError, RecursionError):
         raise ProtocolError("not JSON") from None
     msg_id = raw.get("id") if isinstance(raw, dict) else None

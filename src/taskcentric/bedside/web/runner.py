@@ -16,12 +16,22 @@ and runs two threads:
   (:mod:`~taskcentric.bedside.web.camera`), then handed to the server.
 
 Everything the system and the devices do happens under one lock, in the
-control thread; the server only queues commands (:meth:`submit`). RUN-STOP
-(:meth:`run_stop`) takes the lock itself and stops every device at once.
+control thread; the server only queues commands (:meth:`submit`). The cycle
+never holds the lock while it waits for the planner or for TOC's online
+selection (both work on copies: the sensed PDDL state, the estimated offsets),
+so a page's RUN-STOP or state never waits for them.
+
+RUN-STOP and its reset change the latch at once, in the order the server
+receives them (:meth:`latch_run_stop`, :meth:`reset`: the system's latch lock,
+never the cycle's), so a reset never clears a RUN-STOP that came after it;
+:meth:`hold_stopped` then stops every device under the lock, within one cycle.
 
 TOC's lookup for a task is built the first time the task is started (a few
 seconds to minutes, by the budget; cached after that), in a thread of its
-own, with its progress in the state; the task starts when it is ready.
+own, with its progress in the state; the task starts when it is ready, and
+only if the page that pressed Start still controls the robot: the Start is
+dropped (and the page told so) when that page closes, goes silent, releases
+control, or RUN-STOP latches.
 """
 
 from __future__ import annotations
@@ -44,12 +54,23 @@ from taskcentric.bedside.web.teleop import Teleop, TeleopRefused
 SelectFactory = Callable[[str, Callable[[int, int, str], None]], Callable]
 
 
+# commands that move something or start a task: refused when a RUN-STOP was pressed after
+# they were sent, or RUN-STOP was latched when they were sent (a reset in between does not
+# bring them back)
+MOTION_KINDS = frozenset({"step", "hold", "look_at", "drive_toward", "start", "confirm"})
+
+
 @dataclass
 class Command:
-    """A validated page message for the control thread, and its answer."""
+    """A validated page message for the control thread, and its answer; ``run_stops`` and
+    ``latched``: the system's RUN-STOP count and latch when it was sent; ``controls``: the
+    runner's count of lost controllers then."""
 
     message: Any
     future: cf.Future = field(default_factory=cf.Future)
+    run_stops: int = 0
+    latched: bool = False
+    controls: int = 0
 
 
 class SimCamera:
@@ -157,12 +178,14 @@ class BedsideRunner:
         self._selectors: dict[str, Callable] = {}
         self.lookup: dict[str, Any] = {"task": None, "state": "none"}
         self._pending_start: str | None = None
+        self.notice = ""  # what the page should know (a Start that was cancelled)
+        self.controllers_lost = 0  # connection_lost calls: queued motions before it are void
+        self.planning = False  # the cycle waits for the planner or the selection
         self.cycles = 0
         self.cycle_ms: list[float] = []
         self.frames = 0
         self.seq = 0
         self.connection_note = ""
-        self._run_stop_request: str | None = None
         self.build(seed)
         self.camera = SimCamera(self.world, self.lock, *camera_size)
         self.teleop = Teleop(self.system, camera_ray=self.camera.ray,
@@ -182,13 +205,37 @@ class BedsideRunner:
         frame_world, head_to_offsets, geometry = system_model(world, self.room, self.person)
         devices = place_robot(world, -1.0, self.dt)  # on the person's right, as most lookups
         self.world, self.devices = world, devices
+        from taskcentric.bedside.planning import plan
+
         self.system = BedsideSystem(
             devices, lambda: world.time, task="feeding", select=self._select,
             estimator=default_estimator(load_person(self.person)),
-            head_to_offsets=head_to_offsets, frame_world=frame_world, bed_geometry=geometry)
+            head_to_offsets=head_to_offsets, frame_world=frame_world, bed_geometry=geometry,
+            planner=self._unlocked(plan))
 
     def _select(self, offsets: Mapping[str, float]):
-        return self._selectors[self.system.task_name](offsets)
+        return self._unlocked(self._selectors[self.system.task_name])(offsets)
+
+    def _unlocked(self, fn: Callable) -> Callable:
+        """``fn`` called with the lock released: the planner and TOC's selection work on
+        their arguments only (the sensed state, the offsets), and can take a second;
+        meanwhile RUN-STOP, the camera and the page's state do not wait for them. The
+        control cycle holds the lock once; a caller that does not hold it calls ``fn``
+        as it is."""
+
+        def call(*args: Any, **kwargs: Any) -> Any:
+            try:
+                self.lock.release()
+            except RuntimeError:  # not held by this thread
+                return fn(*args, **kwargs)
+            self.planning = True
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.lock.acquire()
+                self.planning = False
+
+        return call
 
     # ------------------------------------------------------------------ threads
     def start(self) -> None:
@@ -204,8 +251,7 @@ class BedsideRunner:
 
     def stop(self) -> None:
         """Stop every motion and the threads (the server's shutdown)."""
-        with self.lock:
-            self.system.command("run_stop", source="server stopping")
+        self.run_stop("server stopping")
         self._stop.set()
         self._wake.set()
         for t in self._threads:
@@ -214,32 +260,95 @@ class BedsideRunner:
     def submit(self, message: Any) -> cf.Future:
         """Queue a validated page message for the control thread; the future gives the
         answer (``None``, or raises :class:`TeleopRefused` with why)."""
-        cmd = Command(message)
+        s = self.system
+        cmd = Command(message, run_stops=s.run_stops, latched=s.latched,
+                      controls=self.controllers_lost)
         self._queue.put(cmd)
         self._wake.set()
         return cmd.future
 
-    def run_stop(self, source: str = "page") -> None:
-        """RUN-STOP now: every device stops before this returns; latched until reset.
+    def latch_run_stop(self, source: str = "page") -> int:
+        """RUN-STOP's latch, at once and without the lock (the server calls it as each
+        message arrives, so latch changes keep their order): the control cycle holds
+        every device from its next check on, a pending Start is dropped. Follow with
+        :meth:`hold_stopped` to stop the devices now and show it."""
+        seq = self.system.latch(source)
+        self._drop_pending_start("RUN-STOP was pressed")
+        return seq
 
-        A control cycle in progress (a plan being made can take a while) sees the
-        request before its devices tick: nothing moves after the press."""
-        self._run_stop_request = source
+    def hold_stopped(self) -> None:
+        """Every device stopped, the running step cancelled (under the lock, which the
+        cycle never holds for longer than one cycle), and the state sent to the pages."""
         with self.lock:
             self.teleop.motion = None
-            self.system.command("run_stop", source=source)
-            self._run_stop_request = None
+            self.system.hold_latched()
             self._publish_state()
 
+    def try_hold_stopped(self) -> bool:
+        """:meth:`hold_stopped` if the lock is free now (the server's thread does it at
+        once, without handing it to another thread); False if a cycle holds the lock."""
+        if not self.lock.acquire(blocking=False):
+            return False
+        try:
+            self.teleop.motion = None
+            self.system.hold_latched()
+            self._publish_state()
+        finally:
+            self.lock.release()
+        return True
+
+    def run_stop(self, source: str = "page") -> None:
+        """RUN-STOP now: latched at once, every device stopped before this returns;
+        latched until a reset that comes after it."""
+        self.latch_run_stop(source)
+        self.hold_stopped()
+
+    def reset(self) -> bool:
+        """Reset RUN-STOP at once (it clears the RUN-STOPs received before it; the paused
+        task continues at the next cycle unless RUN-STOP is pressed again first)."""
+        done = self.system.reset()
+        self._wake.set()
+        return done
+
     def connection_lost(self, why: str) -> None:
-        """The controlling page went away or silent: stop every motion. If anything was
-        moving or the task was running, RUN-STOP latches (nothing resumes by itself)."""
+        """The controlling page went away, went silent or released control: stop every
+        motion and drop a Start that has not begun. If anything was moving or the task
+        was running, RUN-STOP latches (nothing resumes by itself)."""
         with self.lock:
+            self.controllers_lost += 1
+            self._drop_pending_start(why)
             was_moving = self.teleop.motion is not None or self._anything_moving()
             self.teleop.stop_motion()
             if was_moving or self.system.status in ("running", "waiting"):
-                self.system.command("run_stop", source=f"connection lost ({why})")
+                self.system.run_stop(f"connection lost ({why})")
             self.connection_note = why
+            self._publish_state()
+
+    def active(self) -> bool:
+        """Whether anything moves, runs or is about to start (read without the lock, for
+        the server's deadman: a silent controller is stopped again if so)."""
+        s = self.system
+        return (self.teleop.motion is not None or self._pending_start is not None
+                or s.status in ("running", "waiting")
+                or any(c.kind == "start" for c in list(s.inbox)) or self._anything_moving())
+
+    def _drop_pending_start(self, why: str) -> None:
+        """Forget a Start that waits for its lookup or for the next cycle (the lookup
+        itself is still built and cached)."""
+        task = self._pending_start
+        self._pending_start = None
+        inbox = self.system.inbox
+        queued = [c for c in list(inbox) if c.kind == "start"]
+        for c in queued:
+            try:
+                inbox.remove(c)
+            except ValueError:  # the cycle took it meanwhile (it then sees the latch)
+                pass
+        names = [task] if task else [str(c.data.get("task", "")) for c in queued]
+        if names and names[0]:
+            self.notice = (f"The start of {names[0].replace('_', ' ')} was cancelled: {why}. "
+                           "Nothing moved; press Start to begin again.")
+            self.system.trace.log("message", text=f"start of {names[0]} cancelled: {why}")
 
     @staticmethod
     def _warm_planner() -> None:
@@ -289,6 +398,7 @@ class BedsideRunner:
                 return moved
             with self.lock:
                 try:
+                    self._check_not_stopped(cmd)
                     moved |= bool(self._apply(cmd.message))
                     cmd.future.set_result(None)
                 except TeleopRefused as e:
@@ -296,6 +406,20 @@ class BedsideRunner:
                 except Exception as e:  # noqa: BLE001 - reported to the page, loop goes on
                     self.system.trace.log("message", text=f"web command failed: {e!r}")
                     cmd.future.set_exception(TeleopRefused(f"the command failed: {e}"))
+
+    def _check_not_stopped(self, cmd: Command) -> None:
+        """A motion or a Start sent before a RUN-STOP, or while one was latched, is not
+        carried out, whatever happened since (a reset)."""
+        if cmd.message.type not in MOTION_KINDS:
+            return
+        if self.system.run_stops != cmd.run_stops:
+            raise TeleopRefused("cancelled: RUN-STOP was pressed after this was sent")
+        if self.controllers_lost != cmd.controls:
+            raise TeleopRefused("cancelled: the page that sent this lost control of the "
+                                "robot (closed, silent or released) before it was carried out")
+        if cmd.latched:
+            raise TeleopRefused("RUN-STOP is latched: press Reset RUN-STOP first (this was "
+                                "sent while it was latched)")
 
     def _apply(self, m: Any) -> bool:
         """Act on one message (under the lock); True if it commands a motion."""
@@ -314,6 +438,7 @@ class BedsideRunner:
         elif kind == "start":
             if s.latched:
                 raise TeleopRefused("RUN-STOP is latched: press Reset RUN-STOP first")
+            self.notice = ""
             self._start_task(TASK_NAMES[m.task])
         elif kind == "undo":
             t.stop_motion()
@@ -326,7 +451,7 @@ class BedsideRunner:
                 raise TeleopRefused("the system is not asking anything now")
             s.command("confirm", yes=bool(m.yes))
         elif kind == "reset":
-            s.command("reset")
+            self.reset()
         else:
             raise TeleopRefused(f"{kind} is not a command")
         return True
@@ -375,14 +500,15 @@ class BedsideRunner:
                 self.teleop.tick()
                 self.system.step(self.dt)
                 self.teleop.after_system_step()
-                if self._run_stop_request is not None:  # pressed during this cycle
-                    self.system.command("run_stop", source=self._run_stop_request)
+                if self.system.latched:  # pressed during this cycle: nothing moves on
+                    self.teleop.motion = None
+                    self.system.hold_latched()
                 self.world.step(self.dt)
             except Exception as e:  # noqa: BLE001 - a bug must stop the robot, not the loop
                 self.system.trace.log("message", text=f"internal error in the control "
                                       f"cycle: {e!r}; RUN-STOP latched")
                 self.teleop.motion = None
-                self.system.command("run_stop", source=f"internal error: {e!r}")
+                self.system.run_stop(f"internal error: {e!r}")
                 self.connection_note = f"internal error: {e}"
             self.cycles += 1
             self._publish_state()
@@ -429,6 +555,8 @@ class BedsideRunner:
             },
             "teleop": self.teleop.status(),
             "lookup": dict(self.lookup),
+            "notice": self.notice or None,
+            "planning": self.planning,
             "speed": self.speed,
             "connection_note": self.connection_note,
         }

@@ -8,7 +8,7 @@ from importlib import resources
 from pathlib import Path
 
 from taskcentric.errors import ModelFileError, UnknownNameError
-from taskcentric.fileio import is_file, read_yaml
+from taskcentric.fileio import SMALL_FILE_BYTES, is_file, read_yaml
 from taskcentric.models.human.dimensions import (
     BodyDimensions,
     Sex,
@@ -79,7 +79,7 @@ def load_person(path_or_name: str | Path) -> PersonProfile:
     src = str(path)
     from taskcentric.schemas.person import PersonFile
 
-    f = validate(PersonFile, read_yaml(path, kind="person file"), src)
+    f = validate(PersonFile, read_yaml(path, kind="person file", max_bytes=SMALL_FILE_BYTES), src)
     body = scaled_body(f.stature_m, f.mass_kg, f.sex)
     if f.segments is not None:
         body = _override(body, f.segments.model_dump(exclude_none=True), src, label="segments.")

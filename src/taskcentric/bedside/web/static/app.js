@@ -574,6 +574,7 @@
     if (lk.state === "building") {
       lt = `Preparing ${lk.task}: ${lk.message}` + (lk.total ? ` (${lk.done} of ${lk.total})` : "");
     } else if (lk.state === "failed") lt = `Could not prepare ${lk.task}: ${lk.message}`;
+    if (s.notice) lt = lt ? `${s.notice} ${lt}` : s.notice;
     setText("lookup", lt);
     setText("message", s.message ? `Last message: ${s.message}` : (s.connection_note ? `Stopped: ${s.connection_note}` : ""));
     // automatic mode switch when the plan moves on
