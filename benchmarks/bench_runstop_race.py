@@ -190,11 +190,15 @@ async def press(page: Page) -> tuple[float, int]:
 
 
 async def reset(page: Page) -> int:
-    mid, _ = await page.send({"type": "reset"})
-    ack = await page.answer(mid)
-    if ack["type"] != "ack":
-        raise RuntimeError(f"reset refused: {ack}")
-    return int(ack["latch_seq"])
+    for _ in range(20):
+        mid, _ = await page.send({"type": "reset"})
+        ack = await page.answer(mid)
+        if ack["type"] == "ack":
+            return int(ack["latch_seq"])
+        if "too many messages" not in ack.get("message", ""):
+            break
+        await asyncio.sleep(0.25)  # the page's rate limit: wait as a person would
+    raise RuntimeError(f"reset refused: {ack}")
 
 
 async def start_feeding(ctrl: Page, runner, timeout: float = 30.0) -> None:
@@ -265,6 +269,7 @@ async def latency(ctrl: Page, runner, trials: int, rng: random.Random) -> dict:
         await asyncio.sleep(rng.uniform(0.0, 0.15))
         xs["bed_moving"].append((await press(ctrl))[0])
     for _ in range(trials):
+        await asyncio.sleep(0.15)  # under the page's 30 messages a second
         await reset(ctrl)
         await ctrl.send({"type": "undo"})
         await asyncio.sleep(0.05)
@@ -273,6 +278,7 @@ async def latency(ctrl: Page, runner, trials: int, rng: random.Random) -> dict:
         xs["after_start"].append((await press(ctrl))[0])
     missed = 0
     for _ in range(trials):
+        await asyncio.sleep(0.15)
         await reset(ctrl)
         await ctrl.send({"type": "undo"})
         await asyncio.sleep(0.05)
@@ -421,6 +427,12 @@ def _starts(runner) -> int:
                if e["kind"] == "user" and e.get("command") == "start")
 
 
+def _save_partial(args, res: dict) -> None:
+    """The phases finished so far, so that a later phase's failure loses none of them."""
+    if args.json:
+        write_json(args.json + ".partial", {"partial": True, **res}, allow_nan=True)
+
+
 async def bench(args) -> dict:
     from taskcentric.bedside.web.runner import BedsideRunner
     from taskcentric.bedside.web.server import BackgroundServer
@@ -438,13 +450,16 @@ async def bench(args) -> dict:
                 res["race"] = await race(ctrl, watch, runner, args.trials, rng)
                 res["race"]["seconds"] = time.monotonic() - t
                 print(f"race: {res['race']['lost']} lost of {args.trials}", flush=True)
+                _save_partial(args, res)
             if "latency" in phases:
                 res["latency"] = await latency(ctrl, runner, args.latency_trials, rng)
                 print("latency done", flush=True)
+                _save_partial(args, res)
         if "deadman" in phases:
             res["deadman"] = await deadman(srv.ws_url, srv.token, runner, args.deadman_trials,
                                            rng)
             print("deadman done", flush=True)
+            _save_partial(args, res)
     if "orphans" in phases:
         runner = BedsideRunner("bed", "mannequin", select_factory=fixed_factory(args.build_s),
                                camera_fps=0)
@@ -478,6 +493,7 @@ def main(argv: list[str] | None = None) -> int:
                       sys.argv[1:] if argv is None else argv),
                   "seconds": time.monotonic() - t0, **machine(load0), **res}
         write_json(args.json, record, allow_nan=True)
+        Path(args.json + ".partial").unlink(missing_ok=True)
     return 0 if res["targets_met"] else 1
 
 

@@ -365,12 +365,7 @@ class ResultStore:
 
     def _discard(self, why: TaskcentricError) -> None:
         """Delete an untrusted store (under the writer lock), saying why on stderr."""
-        if self._db is not None:
-            try:
-                self._db.close()
-            except sqlite3.Error:
-                pass
-            self._db = None
+        self._close_db()
         self.problem = None
         print(f"taskcentric: not trusting {self.path} ({_reason(why, self.path)}); "
               "deleting it and building it afresh", file=sys.stderr, flush=True)
@@ -642,13 +637,16 @@ class ResultStore:
     def __contains__(self, key: object) -> bool:
         return self._q("SELECT 1 FROM samples WHERE key = ?", (key,)).fetchone() is not None
 
-    def close(self) -> None:
+    def _close_db(self) -> None:
         if self._db is not None:
             try:
                 self._db.close()
             except sqlite3.Error:
                 pass
             self._db = None
+
+    def close(self) -> None:
+        self._close_db()
         if self._lock is not None:
             self._lock.release()
             self._lock = None

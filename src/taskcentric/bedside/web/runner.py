@@ -40,6 +40,7 @@ import concurrent.futures as cf
 import json
 import math
 import queue
+import sys
 import threading
 import time
 from collections.abc import Callable, Mapping
@@ -51,6 +52,7 @@ import numpy as np
 from taskcentric.bedside.web.protocol import TASK_NAMES
 from taskcentric.bedside.web.teleop import Teleop, TeleopRefused
 
+SWITCH_INTERVAL_S = 0.001  # Python's default is 0.005 [s]
 SelectFactory = Callable[[str, Callable[[int, int, str], None]], Callable]
 
 
@@ -239,7 +241,13 @@ class BedsideRunner:
 
     # ------------------------------------------------------------------ threads
     def start(self) -> None:
-        """Start the control loop and the camera (and import the planner meanwhile)."""
+        """Start the control loop and the camera (and import the planner meanwhile).
+
+        The interpreter's switch interval becomes :data:`SWITCH_INTERVAL_S`: while the
+        planner's Python runs in the control thread, the server's thread, with a
+        RUN-STOP to latch and show, gets the interpreter within 1 ms, not 5 ms, at each
+        of the hand-overs between its threads."""
+        sys.setswitchinterval(SWITCH_INTERVAL_S)
         threading.Thread(target=self._warm_planner, name="planner-import", daemon=True).start()
         t = threading.Thread(target=self._control_loop, name="bedside-control", daemon=True)
         self._threads.append(t)
