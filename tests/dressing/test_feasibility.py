@@ -179,9 +179,14 @@ def test_feasibility_model_api(tmp_path):
     rng = np.random.default_rng(5)
     q = rng.uniform(F.LOWER, F.UPPER, size=(20000, 4))
     m.feasible("forearm", q[:10])
-    t = time.process_time()  # CPU time: a loaded machine's waiting does not count
-    f = m.feasible("forearm", q)
-    dt = time.process_time() - t
+    from threadpoolctl import threadpool_limits
+
+    # CPU time on one thread: a loaded machine's waiting does not count, and no OpenMP
+    # thread spins on a busy core (which counted 2.4 s of CPU for 0.2 s of work in CI)
+    with threadpool_limits(1):
+        t = time.process_time()
+        f = m.feasible("forearm", q)
+        dt = time.process_time() - t
     assert f.shape == (20000,) and f.dtype == bool
     assert dt < 2.0  # the benchmark holds the 0.5 s target (wall, idle machine)
     dom = F.in_domain(q)
