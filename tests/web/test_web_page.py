@@ -56,7 +56,18 @@ def until(fn, timeout=20.0, what="the condition"):
         if v:
             return v
         time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
+    text = what() if callable(what) else what
+    raise AssertionError(f"timed out after {timeout:g} s waiting for {text}")
+
+
+def why_stalled(r) -> str:
+    """What the system was doing when a wait timed out: status, latch, the connection's
+    note and its last safety, user and message events (a stall is then diagnosable)."""
+    s = r.system
+    events = [e for e in s.trace.events if e["kind"] in ("safety", "user", "message", "plan")]
+    return (f"status {s.status}, latched {s.latched}, step "
+            f"{None if s.current is None else s.current.name}, connection note "
+            f"{r.connection_note!r}, notice {r.notice!r}; last events: {events[-12:]}")
 
 
 def state(pg):
@@ -154,7 +165,8 @@ def test_a_task_from_start_to_the_users_step(page, served):
     until(lambda: not state(page)["latched"], what="the reset")
     page.wait_for_selector("#question:not([hidden])", timeout=60_000)
     page.click("#yes")
-    until(lambda: state(page)["step"] == "do_task", timeout=120, what="the user's step")
+    until(lambda: state(page)["step"] == "do_task", timeout=120,
+          what=lambda: f"the user's step ({why_stalled(r)})")
     now = page.inner_text("#plan li.now")
     assert "Your turn" in now and "now" in now
     assert "Your turn" in page.inner_text("#help")
