@@ -201,6 +201,22 @@ async def reset(page: Page) -> int:
     raise RuntimeError(f"reset refused: {ack}")
 
 
+async def to_idle(ctrl: Page, runner, settle: float = 0.1) -> None:
+    """Reset a latched RUN-STOP, undo the task, and let a cycle or two pass."""
+    if runner.system.latched:
+        await reset(ctrl)
+    await ctrl.send({"type": "undo"})
+    await asyncio.sleep(settle)
+
+
+async def revive(ctrl: Page, runner, settle: float = 0.1) -> None:
+    """A silenced page speaks again, then the bedside goes back to idle."""
+    ctrl.beating = True
+    await ctrl.send({"type": "ping", "t": 0.0})
+    await asyncio.sleep(0.1)
+    await to_idle(ctrl, runner, settle)
+
+
 async def start_feeding(ctrl: Page, runner, timeout: float = 30.0) -> None:
     mid, _ = await ctrl.send({"type": "start", "task": "FEEDING"})
     await ctrl.answer(mid)
@@ -307,10 +323,7 @@ async def deadman(url: str, token: str, runner, trials: int, rng: random.Random)
         kind = "task" if i % 4 == 3 else "bed_step"
         async with Page(url, token) as ctrl:
             await asyncio.sleep(0.3)
-            if runner.system.latched:
-                await reset(ctrl)
-            await ctrl.send({"type": "undo"})
-            await asyncio.sleep(0.1)
+            await to_idle(ctrl, runner)
             if kind == "bed_step":
                 control = "bed.head_rest.up" if runner.world.get("bed/head_rest") < 0.6 \
                     else "bed.head_rest.down"
@@ -351,13 +364,7 @@ async def deadman(url: str, token: str, runner, trials: int, rng: random.Random)
             if not np.allclose(np.concatenate([np.ravel(x) for x in before]),
                                np.concatenate([np.ravel(x) for x in after]), atol=1e-9):
                 moved_after += 1
-            ctrl.beating = True
-            await ctrl.send({"type": "ping", "t": 0.0})
-            await asyncio.sleep(0.1)
-            if runner.system.latched:
-                await reset(ctrl)
-            await ctrl.send({"type": "undo"})
-            await asyncio.sleep(0.1)
+            await revive(ctrl, runner)
     finite = [x for x in stop_s if x != float("inf")]
     return {"trials": trials, "kinds": kinds, "not_stopped": len(stop_s) - len(finite),
             "stopped_after_last_message_s": {
@@ -379,10 +386,7 @@ async def orphans(url: str, token: str, runner, trials: int, build_s: float,
             await asyncio.sleep(0.3)
             while runner.lookup.get("state") == "building":  # the previous trial's build
                 await asyncio.sleep(0.05)
-            if runner.system.latched:
-                await reset(ctrl)
-            await ctrl.send({"type": "undo"})
-            await asyncio.sleep(0.1)
+            await to_idle(ctrl, runner)
             n_before = _starts(runner)
             t_start = time.monotonic()
             mid, _ = await ctrl.send({"type": "start", "task": "FEEDING"})
@@ -409,13 +413,7 @@ async def orphans(url: str, token: str, runner, trials: int, build_s: float,
             out[kind]["started"] += started
             out[kind]["told"] += "cancelled" in (runner.notice or "")
             if not closed:
-                ctrl.beating = True
-                await ctrl.send({"type": "ping", "t": 0.0})
-                await asyncio.sleep(0.1)
-                if runner.system.latched:
-                    await reset(ctrl)
-                await ctrl.send({"type": "undo"})
-                await asyncio.sleep(0.2)
+                await revive(ctrl, runner, settle=0.2)
                 await ctrl.close()
             await asyncio.sleep(0.2)
     orphaned = sum(v["started"] for k, v in out.items() if k != "kept")

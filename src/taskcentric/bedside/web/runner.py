@@ -284,18 +284,12 @@ class BedsideRunner:
         self._drop_pending_start("RUN-STOP was pressed")
         return seq
 
-    def hold_stopped(self) -> None:
+    def hold_stopped(self, *, wait: bool = True) -> bool:
         """Every device stopped, the running step cancelled (under the lock, which the
-        cycle never holds for longer than one cycle), and the state sent to the pages."""
-        with self.lock:
-            self.teleop.motion = None
-            self.system.hold_latched()
-            self._publish_state()
-
-    def try_hold_stopped(self) -> bool:
-        """:meth:`hold_stopped` if the lock is free now (the server's thread does it at
-        once, without handing it to another thread); False if a cycle holds the lock."""
-        if not self.lock.acquire(blocking=False):
+        cycle never holds for longer than one cycle), and the state sent to the pages.
+        With ``wait=False`` only if the lock is free now (the server's thread then does
+        it at once, without handing it to another thread); returns whether it was done."""
+        if not self.lock.acquire(blocking=wait):
             return False
         try:
             self.teleop.motion = None

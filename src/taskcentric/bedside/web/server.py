@@ -356,7 +356,7 @@ async def _receiver(hub: Hub, c: Client) -> None:
             continue
         if m.type == "run_stop":  # never rate-limited; any page may stop the robot
             seq = runner.latch_run_stop(f"page {c.id}")  # now, in the order messages arrive
-            if not runner.try_hold_stopped():  # a cycle holds the lock: wait for it there
+            if not runner.hold_stopped(wait=False):  # a cycle holds the lock: wait there
                 await asyncio.to_thread(runner.hold_stopped)
             c.post(json.dumps({"type": "ack", "id": m.id, "of": "run_stop", "latch_seq": seq}))
             continue
