@@ -61,6 +61,28 @@ def add_parser(subparsers: Any) -> None:
     f.add_argument("--out", required=True, type=ca.path_arg, help="directory for the figure")
     f.set_defaults(func=cmd_fig44)
 
+    g = sub.add_parser("model-gap", help="Chapter 4's confirmation: the study's plans executed "
+                       "with cloth, gown, arms and arm motion the validation never saw")
+    g.add_argument("--plans", type=ca.path_arg, default="docs/chapter4/plans",
+                   help="the study's plans folder, <participant>/plan.json "
+                        "(default docs/chapter4/plans)")
+    g.add_argument("--participants", default=None, metavar="NAME,...",
+                   help="only these participants (default: every built-in one with a plan)")
+    g.add_argument("--trials-each", type=ca.int_in(1, 1000, "a number of trials"), default=10,
+                   help="trials per single perturbation (default 10)")
+    g.add_argument("--trials-all", type=ca.int_in(1, 1000, "a number of trials"), default=20,
+                   help="trials with every perturbation at once (default 20)")
+    g.add_argument("--seed", type=ca.int_in(0, 2**32 - 1, "a seed"), default=None,
+                   help="seed of the draws and trials (default: the protocol's model-gap "
+                        "seed, taskcentric.protocol.MODEL_GAP_SEED)")
+    g.add_argument("--workers", type=ca.workers_arg, default=1,
+                   help="local worker processes (1..256), one trial each")
+    g.add_argument("--quiet", action="store_true", help="no progress lines")
+    g.add_argument("--out", required=True, type=ca.path_arg,
+                   help="directory for model_gap.csv, model_gap_trials.csv and model_gap.json "
+                        "(a killed run resumes from its model_gap_trials.jsonl)")
+    g.set_defaults(func=cmd_model_gap)
+
     from taskcentric.dressing.plan_cli import add_plan_parser
 
     add_plan_parser(sub)
@@ -189,4 +211,25 @@ def cmd_fig44(args: argparse.Namespace) -> int:
           f"{summ['success_centroid_z_m_within_30deg']} m; median "
           f"{summ['wall_seconds_median']} s per simulation")
     print(f"wrote {out / 'fig_4_4.csv'}, {out / 'fig_4_4.png'}, {out / 'fig_4_4.json'}")
+    return 0
+
+
+def cmd_model_gap(args: argparse.Namespace) -> int:
+    from taskcentric.dressing import model_gap as mg
+    from taskcentric.fileio import output_dir
+    from taskcentric.protocol import MODEL_GAP_SEED
+
+    names = [n.strip() for n in args.participants.split(",")] if args.participants else None
+    plans = mg.load_study_plans(args.plans, names)
+    out = output_dir(args.out)
+    seed = MODEL_GAP_SEED if args.seed is None else args.seed
+    info = mg.run_model_gap(plans, out, seed=seed, trials_each=args.trials_each,
+                            trials_all=args.trials_all, workers=args.workers,
+                            progress=None if args.quiet else mg.print_progress)
+    for row in info["summary"]:
+        if row["perturbation"] == "pooled":
+            print(f"{row['participant']}: {100 * row['success_rate']:.1f} % of "
+                  f"{row['trials']} trials under the model gap, arm fraction "
+                  f"{row['arm_fraction_mean']:.3f}")
+    print(f"wrote {out / 'model_gap.csv'} ({info['wall_seconds_this_run']:.0f} s)")
     return 0

@@ -83,6 +83,12 @@ class ClothParams:
         constraint_solimp: the impedance (solimp) of both.
         skip_on_tool_collision: when the tool's box hits the arm on its path the outcome
             is ``caught`` whatever the cloth does; skip simulating it (``steps`` = 0).
+        bending_stiffness: the fabric's bending rigidity [N m] (plate D = E t^3 / (12 (1 -
+            nu^2)) over ``bending_thickness``, Poisson 0.3). The model has none (0): the
+            sleeve's shape is kept by its edge-length equality alone. > 0 adds MuJoCo's
+            2-D flex bending elasticity, which needs the discrete integrator (the model
+            gap of :mod:`taskcentric.dressing.model_gap`; validation never uses it).
+        bending_thickness: the fabric's thickness for ``bending_stiffness`` [m].
     """
 
     timestep: float = 0.004
@@ -102,6 +108,11 @@ class ClothParams:
     edge_timeconst: float = 0.0
     constraint_solimp: tuple[float, float, float, float, float] = (0.99, 0.995, 0.001, 0.5, 2.0)
     skip_on_tool_collision: bool = True
+    bending_stiffness: float = 0.0
+    bending_thickness: float = 0.0005
+
+
+BENDING_POISSON = 0.3
 
 
 @dataclass
@@ -278,6 +289,13 @@ def build_scene(arm: ArmGeometry, trajectory: Trajectory, gown: GownSpec | None 
     flex.contype = 1
     flex.conaffinity = 1
     flex.rgba = list(CLOTH_RGBA)
+    if p.bending_stiffness > 0:
+        t, nu = p.bending_thickness, BENDING_POISSON
+        opt.integrator = mujoco.mjtIntegrator.mjINT_DISCRETE
+        flex.elastic2d = 1  # bending only: stretch stays the edge equality's
+        flex.thickness = t
+        flex.poisson = nu
+        flex.young = 12.0 * p.bending_stiffness * (1.0 - nu * nu) / t**3
     held = _held_vertices(mesh, p)
     for i in held:
         eq = spec.add_equality(type=mujoco.mjtEq.mjEQ_CONNECT, objtype=mujoco.mjtObj.mjOBJ_BODY,

@@ -76,6 +76,7 @@ from taskcentric.dressing.cloth import (
     rings_now,
     set_arm_pose,
 )
+from taskcentric.dressing.garment import GownSpec
 from taskcentric.dressing.outcome import classify, dressed_length, ring_placement
 from taskcentric.dressing.participant import Participant, load_participant
 from taskcentric.dressing.policy import SUBTASKS, Trajectory, Waypoint, target_arc_length
@@ -464,14 +465,15 @@ class _ArmRun:
     def __init__(self, person: Participant, side: str, subtasks: list[PlannedSubtask],
                  p: ClothParams, c: ControllerParams, drift_rng: np.random.Generator,
                  noise_rng: np.random.Generator, arm_motion_deg: float, record_every: float,
-                 force_hook: Callable[[float, float], float] | None = None) -> None:
+                 force_hook: Callable[[float, float], float] | None = None,
+                 gown: GownSpec | None = None) -> None:
         self.person, self.side, self.subtasks, self.p, self.c = person, side, subtasks, p, c
         self.noise_rng = noise_rng
         self.drifts = [ArmDrift.draw(arm_motion_deg, drift_rng) for _ in subtasks]
         first = subtasks[0]
         arm0 = person.pose(side, first.q_deg)  # type: ignore[arg-type]
         traj = Trajectory(first.waypoints, first.subtask, (0.0, 0.10))
-        self.scene: PullScene = build_scene(arm0, traj, params=p, participant=person,
+        self.scene: PullScene = build_scene(arm0, traj, gown, params=p, participant=person,
                                             movable_arm=True)
         self.m = self.scene.model
         self.d = mujoco.MjData(self.m)
@@ -682,12 +684,14 @@ def run_trial(plan: ExecutionPlan, index: int, *, arm_motion_deg: float, seed: i
               params: ClothParams | None = None, controller: ControllerParams | None = None,
               record_every: float = 0.0,
               force_hook: Callable[[float, float], float] | None = None,
+              gown: GownSpec | None = None,
               ) -> tuple[TrialRecord, list[TrialFrames]]:
     """Trial ``index`` of ``plan`` (randomness from ``SeedSequence([seed, index])``).
 
     Args:
         arm_motion_deg: the involuntary motion's bound S [deg].
         params: cloth settings (default :class:`ClothParams`); controller: the controller's.
+        gown: the gown whose sleeve is pulled (default :class:`GownSpec`, the planner's).
         record_every: > 0: record frames at this interval [s] (:class:`TrialFrames`).
         force_hook: a test's hook ``(time [s], force [N]) -> force`` applied to each reading.
     """
@@ -705,7 +709,7 @@ def run_trial(plan: ExecutionPlan, index: int, *, arm_motion_deg: float, seed: i
                                    waypoints=len(t.waypoints)) for t in tasks]
             continue
         run = _ArmRun(plan.participant, side, tasks, p, c, drift_rng, noise_rng,
-                      arm_motion_deg, record_every, force_hook)
+                      arm_motion_deg, record_every, force_hook, gown)
         recs = run.run()
         subs += recs
         if record_every > 0:
