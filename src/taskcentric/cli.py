@@ -495,7 +495,7 @@ def cmd_toc_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce_chapter2(args: argparse.Namespace) -> int:
-    from taskcentric.evaluation.study import run_study, study_pairs
+    from taskcentric.evaluation.study import render_report, run_study, study_pairs
     from taskcentric.models.room import load_room
     from taskcentric.progress import Progress
     from taskcentric.tasks import list_tasks
@@ -514,6 +514,11 @@ def cmd_reproduce_chapter2(args: argparse.Namespace) -> int:
     if not study_pairs(envs, tasks):
         raise InvalidInputError("--tasks", args.tasks, f"a task done in {', '.join(envs)} "
                                 "(cleaning_legs is not a wheelchair task)")
+    if args.report_only:
+        res = render_report(args.out)
+        print(f"wrote {res.out / 'results.csv'}, {res.out / 'pooled.json'}, "
+              f"{res.out / 'report.md'} from {len(res.rows)} stored rows (nothing recomputed)")
+        return 0
     _out_dir(args.out)
     bar = Progress(None, "chapter 2 study")
     res = run_study(args.out, envs=envs, tasks=tasks, methods=methods, budget=args.budget,
@@ -532,9 +537,17 @@ def cmd_reproduce_chapter3(args: argparse.Namespace) -> int:
     """The Chapter 3 study (taskcentric.bedside.study); exit 1 if a job raised."""
     import shlex
 
-    from taskcentric.bedside.study import environment_note, run_study, study_summary
+    from taskcentric.bedside.study import environment_note, rerender, run_study, study_summary
     from taskcentric.progress import Progress
 
+    if args.report_only:
+        rr = rerender(args.out)
+        how = ("study.json reconstructed from the old report.md" if rr.reconstructed
+               else "study.json read")
+        print(f"wrote {rr.report} from the folder's CSVs, nothing recomputed ({how}"
+              + (f"; not known, printed as '-': {', '.join(rr.unknown)}" if rr.unknown else "")
+              + ")")
+        return 0
     out = _out_dir(args.out)
     command = shlex.join(["taskcentric", "reproduce", "chapter3", "--budget", args.budget,
                           "--seed", str(args.seed), "--workers", str(args.workers), "--out",
@@ -749,6 +762,9 @@ def build_parser() -> argparse.ArgumentParser:
     where.add_argument("--workers", type=ca.workers_arg, default=1,
                        help="local worker processes (1..256)")
     where.add_argument("--scheduler", type=ca.path_arg, help="a Dask scheduler, tcp://HOST:PORT")
+    c2.add_argument("--report-only", action="store_true",
+                    help="write the folder's report.md again from its stored results "
+                         "(nothing recomputed; the other flags are ignored)")
     c2.add_argument("--out", required=True, type=ca.path_arg, help="directory for the study")
     c2.set_defaults(func=cmd_reproduce_chapter2)
     c3 = rsub2.add_parser("chapter3", help="the bedside system: head estimation, mannequin "
@@ -759,6 +775,9 @@ def build_parser() -> argparse.ArgumentParser:
     c3.add_argument("--seed", type=ca.seed_arg, default=0, help=SEED_HELP)
     c3.add_argument("--workers", type=ca.workers_arg, default=1,
                     help="local worker processes (1..256)")
+    c3.add_argument("--report-only", action="store_true",
+                    help="write the folder's report.md again from its stored results "
+                         "(nothing recomputed; the other flags are ignored)")
     c3.add_argument("--out", required=True, type=ca.path_arg, help="directory for the study")
     c3.set_defaults(func=cmd_reproduce_chapter3)
     c4 = rsub2.add_parser("chapter4", help="TOORAD: Fig. 4.4, the feasibility space, a plan, "

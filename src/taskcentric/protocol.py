@@ -55,6 +55,9 @@ class StudyProtocol:
     development_cases: str = ""
 
 
+MODEL_GAP_SEED = 303
+"""The execution seed of the Chapter 4 model-gap confirmation (never used before it)."""
+
 FROZEN_CH2_CH3 = "07c15f1"
 """The commit whose Chapter 2 and Chapter 3 methods the first confirmation runs ran."""
 
@@ -72,14 +75,13 @@ PROTOCOLS: dict[str, StudyProtocol] = {
         "randomized people of seed 0"),
     "chapter4": StudyProtocol(
         "chapter4", (0,), "chapter4",
-        (),
+        (Confirmation(303, "chapter4", "3aeb933",
+                      "model gap: `dressing model-gap`, the committed plans"),),
         "the six built-in participants with the model's cloth, gown and arm dimensions; "
         "execution seed 0 with 5 deg of arm motion; the first held-out set of the "
         "feasibility classifier (compared designs)"),
 }
 
-MODEL_GAP_SEED = 303
-"""The execution seed of the Chapter 4 model-gap confirmation (never used before it)."""
 
 
 def protocol(study: str) -> StudyProtocol:

@@ -13,7 +13,7 @@ import pytest
 
 from taskcentric.dressing import feasibility as F
 from taskcentric.dressing import feasibility_store as fs
-from taskcentric.errors import UnknownNameError
+from taskcentric.errors import InvalidInputError, UnknownNameError
 
 # poses whose tool box hits the arm on its path: the unit decides them without stepping
 TOOL_HIT = [(80.0, 90.0, 10.0, 45.0), (41.41, 43.777, 59.963, 124.775)]
@@ -118,16 +118,25 @@ def _grid(n: int = 6) -> np.ndarray:
 def test_radius_rule_on_synthetic_labels():
     X = _grid()  # spacing 10 deg
     y = X[:, 0] < 25  # good where shoulder_x is small
-    r = F.RadiusRule().fit(X, y)
     q = np.array([[5.0, 20.0, 20.0, 20.0],   # good neighbours only -> feasible
                   [45.0, 20.0, 20.0, 20.0],  # bad neighbours only -> infeasible
                   [25.0, 20.0, 20.0, 20.0],  # neighbours on both sides -> infeasible
-                  [200.0, 0.0, 0.0, 0.0]])   # no neighbour -> infeasible
-    np.testing.assert_array_equal(r.predict(q), [True, False, False, False])
+                  [200.0, 0.0, 0.0, 0.0]])   # no neighbour: feasible (the original's rule)
+    r = F.RadiusRule().fit(X, y)
+    np.testing.assert_array_equal(r.predict(q), [True, False, False, True])
     assert r.no_neighbour_fraction_ == pytest.approx(0.25)
     p = r.predict_proba(q)[:, 1]
-    assert p[0] == 1.0 and p[1] == 0.0 and 0 < p[2] < 1 and p[3] == 0.0
-    assert r.get_params() == {"radius_deg": 7.5}
+    assert p[0] == 1.0 and p[1] == 0.0 and 0 < p[2] < 1 and p[3] == 1.0
+    assert r.get_params() == {"radius_deg": 7.5, "no_neighbour": "feasible"}
+    good, every = r.neighbour_counts(q)
+    np.testing.assert_array_equal(every == 0, [False, False, False, True])
+    assert (good <= every).all() and good[0] == every[0] and good[1] == 0
+    # our strict reading: no neighbour -> infeasible (make_rule's "radius_strict")
+    s = F.make_rule("radius_strict").fit(X, y)
+    np.testing.assert_array_equal(s.predict(q), [True, False, False, False])
+    assert s.predict_proba(q)[3, 1] == 0.0 and s.no_neighbour == "infeasible"
+    with pytest.raises(InvalidInputError, match="no_neighbour"):
+        F.RadiusRule(no_neighbour="maybe").fit(X, y)
 
 
 def test_learned_classifier_on_a_separable_problem():
@@ -202,6 +211,9 @@ def test_feasibility_model_api(tmp_path):
     assert {"simulations", "classifier", "accuracy", "rule"} <= set(s)
     r = F.load_feasibility(path, rule="radius")
     assert r.feasible("forearm", q[:500]).shape == (500,)
+    strict = F.load_feasibility(path, rule="radius_strict")
+    assert not (strict.feasible("forearm", q[:500]) & ~r.feasible("forearm", q[:500])).any()
+    assert strict.summary()["classifier"]["whole"] == "radius_7.5deg_strict"
     with pytest.raises(UnknownNameError):
         F.load_feasibility(path, rule="nearest")
 

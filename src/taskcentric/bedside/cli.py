@@ -65,11 +65,8 @@ def add_parser(subparsers: Any) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from taskcentric.bedside.estimation import known_model
-    from taskcentric.bedside.lookups import selector
     from taskcentric.bedside.run import RunSpec, check_spec, parse_fault, run_setup, write_outputs
     from taskcentric.fileio import output_dir
-    from taskcentric.models.human import load_person
     from taskcentric.tasks import load_task
 
     faults = dict(parse_fault(f) for f in args.fault)
@@ -77,12 +74,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     spec = RunSpec(task=args.task, room=args.room, person=person, shift_x=args.shift_x,
                    shift_y=args.shift_y, condition=args.condition, faults=faults,
                    seed=args.seed)
-    check_spec(spec)
+    check_spec(spec)  # before the folder is made
     out = output_dir(args.out)
-    select = selector(spec.task, spec.room, person, condition=spec.condition,
-                      budget=args.budget, workers=args.workers, progress=True,
-                      person_model=known_model(load_person(person)))
-    result = run_setup(spec, select)
+    # the system's selection (run.system_selector), as the web page's
+    result = run_setup(spec, budget=args.budget, workers=args.workers, progress=True)
     write_outputs(result, out, load_task(spec.task))
     rec = result.record
     if args.json:

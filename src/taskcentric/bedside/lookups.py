@@ -156,22 +156,10 @@ def build_lookup(task: str, room: str, person: str, *, budget: str = "quick",
     return lookup
 
 
-def selector(task: str, room: str, person: str, *, condition: str = "full",
-             budget: str = "quick", seed: int = 0, workers: int = 1,
-             progress: bool | Callable[..., None] = True, person_model=None
-             ) -> Callable[[Mapping[str, float]], Selection]:
-    """``select(offsets) -> Selection``: the lookup's nearest sample's configurations, or
-    with ``person_model`` (a :class:`~taskcentric.models.human.PersonProfile`: the
-    person as the system knows them) the :class:`LibrarySelector`'s choice."""
-    lookup = build_lookup(task, toc_room(room, condition), person, budget=budget, seed=seed,
-                          workers=workers, progress=progress)
-    if person_model is None:
-        return lookup_selector(lookup)
-    return LibrarySelector(lookup, task, toc_room(room, condition), person_model)
-
-
 def lookup_selector(lookup) -> Callable[[Mapping[str, float]], Selection]:
-    """Wrap a fitted :class:`~taskcentric.toc.lookup.ConfigLookup` as a selector."""
+    """Wrap a fitted :class:`~taskcentric.toc.lookup.ConfigLookup` as a selector: the
+    nearest sample's set (1-NN), the :class:`LibrarySelector`'s first guess. The
+    system's own selection is :func:`taskcentric.bedside.run.system_selector`."""
     names = list(lookup.feature_names_)
 
     def select(offsets: Mapping[str, float]) -> Selection:

@@ -1,10 +1,13 @@
 """One autonomous setup of the bedside system in simulation, and whether it succeeded.
 
-:func:`run_setup` builds the simulated world (room, person lying where the
+:func:`build_bedside` builds the simulated world (room, person lying where the
 ``shift`` puts them, robot about 1 m from the bed on the side of its first
 configuration, facing the bed and looking at the tag, as in the mannequin
-study of dissertation §3.5.2), the devices, the system and a simulated user,
-and runs the system until the task is done or the system stops safely.
+study of dissertation §3.5.2), the devices and the system, which chooses its
+configurations by :func:`system_selector`; ``bedside run`` and the web page
+(:mod:`taskcentric.bedside.web.runner`) both build through it, so the page is
+the system the command runs. :func:`run_setup` adds a simulated user and runs
+the system until the task is done or the system stops safely.
 
 Success is the dissertation's (§3.5.2): after the autonomous setup, every goal
 of the task is reachable collision-free (5-DoF: free about the tool axis, as
@@ -26,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from taskcentric.bedside import lookups
 from taskcentric.bedside import planning as pl
 from taskcentric.bedside.devices import Devices, Robot
 from taskcentric.bedside.safety import SafetyMonitor
@@ -42,6 +46,7 @@ FEEDING_MIN_HEAD_REST_DEG = 55.0
 # what a run writes; result.json, the record that the run finished, is written last
 OUTPUT_FILES = ("result.json", "trace.jsonl", "pressure.png", "final.png")
 MAX_SIM_S = 1800.0
+LOOKUP_SEED = 0  # TOC's offline sweep is the system's, not the run's: one per budget
 START_DISTANCE_M = 1.0  # from the bed's side (§3.5.2: "~1 m away and facing Autobed")
 # when a fault starts if no time is given [s of simulated time]: during the step it hits
 DEFAULT_FAULT_TIME = {"tag_lost": 45.0, "bed_stuck": 20.0, "mat_unplugged": 0.0,
@@ -199,6 +204,98 @@ def place_robot(world: SimWorld, side: float, dt: float = DT) -> Devices:
     return devices
 
 
+def system_selector(task: str, room: str, person: str, *, condition: str = "full",
+                    budget: str = "paper", workers: int = 1,
+                    progress: bool | Callable[..., None] = True) -> lookups.LibrarySelector:
+    """How the system chooses its configurations for ``task``: ``select(offsets) ->
+    Selection``.
+
+    TOC's lookup for ``person`` in the room of ``condition`` (:func:`~taskcentric.
+    bedside.lookups.toc_room`), built on first use with seed :data:`LOOKUP_SEED` and
+    cached, chosen among online by :class:`~taskcentric.bedside.lookups.LibrarySelector`
+    for the person as the system knows them (the body of their stature and mass,
+    :func:`~taskcentric.bedside.estimation.known_model`), never the nearest sample's set
+    as it stands.
+    """
+    from taskcentric.bedside.estimation import known_model
+    from taskcentric.models.human import load_person
+
+    room_toc = lookups.toc_room(room, condition)
+    lookup = lookups.build_lookup(task, room_toc, person, budget=budget, seed=LOOKUP_SEED,
+                                  workers=workers, progress=progress)
+    return lookups.LibrarySelector(lookup, task, room_toc, known_model(load_person(person)))
+
+
+@dataclass(frozen=True)
+class Bedside:
+    """A simulated bedside ready to run: the world, its devices, the system, and the
+    person's true head centre in the bed frame ``(x, y)`` [m]."""
+
+    world: SimWorld
+    devices: Devices
+    system: BedsideSystem
+    head_true: tuple[float, float]
+
+
+def build_bedside(
+    spec: RunSpec,
+    select: Callable[[Mapping[str, float]], Selection],
+    *,
+    side: float | None = None,
+    estimator: Any | None = None,
+    planner_call: Callable[[Callable[..., pl.Plan]], Callable[..., pl.Plan]] | None = None,
+    dt: float = DT,
+) -> Bedside:
+    """The world of ``spec`` (the person shifted, its faults), the devices and the system.
+
+    Args:
+        spec: what is run (``spec.task`` is the system's first task).
+        select: the system's selection (:func:`system_selector`'s, but for tests and
+            studies that bring their own).
+        side: where the robot starts (sign of y); None: the side of the first
+            configuration selected for the person centred (§3.5.2).
+        estimator: the head-position estimator; None: the default for ``spec.person``.
+        planner_call: wraps the planner (which fails its first call under a
+            ``planner_failure`` fault) as the system is to call it (the page: with its
+            lock released).
+        dt: the control period of the head's settling at the start [s].
+    """
+    check_spec(spec)
+    from taskcentric.bedside.estimation import default_estimator
+    from taskcentric.models.human import load_person
+
+    truth = Truth(offset_x=spec.shift_x, offset_y=spec.shift_y)
+    world = SimWorld(spec.room, spec.person, truth=truth, seed=spec.seed)
+    world.faults = dict(spec.faults)
+    frame_world, head_to_offsets, geometry = system_model(world, spec.room, spec.person)
+    if side is None:  # the first configuration's side decides where the robot starts
+        probe = select({"person/offset_x": 0.0, "person/offset_y": 0.0})
+        side = math.copysign(1.0, probe.configs[0]["base"]["y"]) if probe.configs else -1.0
+    devices = place_robot(world, side, dt)
+    planner = _failing_first(world) if "planner_failure" in spec.faults else pl.plan
+    system = BedsideSystem(
+        devices, lambda: world.time, task=spec.task, select=select,
+        estimator=estimator or default_estimator(load_person(spec.person)),
+        head_to_offsets=head_to_offsets,
+        frame_world=frame_world, bed_geometry=geometry, condition=spec.condition,
+        planner=planner if planner_call is None else planner_call(planner),
+    )
+    return Bedside(world, devices, system, _bed_frame_head(world.scene))
+
+
+def _failing_first(world: SimWorld) -> Callable[..., pl.Plan]:
+    """The planner, failing its first call if the ``planner_failure`` fault has begun."""
+    calls = {"n": 0}
+
+    def planner(state, task_name, model, *a, **kw):
+        calls["n"] += 1
+        if world.fault_active("planner_failure") and calls["n"] == 1:
+            raise pl.PlanningError("the planner failed (simulated fault: planner_failure)")
+        return pl.plan(state, task_name, model, *a, **kw)
+
+    return planner
+
+
 @dataclass
 class RunResult:
     """The record of one run (``result.json``) and what to draw it from: the world, the
@@ -212,45 +309,29 @@ class RunResult:
 
 def run_setup(
     spec: RunSpec,
-    select: Callable[[Mapping[str, float]], Selection],
+    select: Callable[[Mapping[str, float]], Selection] | None = None,
     *,
+    budget: str = "paper",
+    workers: int = 1,
+    progress: bool | Callable[..., None] = True,
     estimator: Any | None = None,
     on_handover: Callable[[SimWorld, BedsideSystem], None] | None = None,
     max_sim_s: float = MAX_SIM_S,
 ) -> RunResult:
-    """Run one autonomous setup (and the simulated user's part) in simulation."""
-    check_spec(spec)
-    t_wall = time.perf_counter()
-    from taskcentric.bedside.estimation import default_estimator
-    from taskcentric.models.human import load_person
+    """Run one autonomous setup (and the simulated user's part) in simulation, on the
+    bedside of :func:`build_bedside`; ``select`` None: :func:`system_selector`'s for
+    ``spec`` at ``budget`` (built with ``workers`` and ``progress``), as ``bedside run``
+    and the web page choose."""
+    check_spec(spec)  # before a lookup is built
+    if select is None:
+        select = system_selector(spec.task, spec.room, spec.person, condition=spec.condition,
+                                 budget=budget, workers=workers, progress=progress)
+    t_wall = time.perf_counter()  # the run, not the lookup's building
     from taskcentric.tasks import load_task
 
+    bedside = build_bedside(spec, select, estimator=estimator)
+    world, system, head_true = bedside.world, bedside.system, bedside.head_true
     task = load_task(spec.task)
-    truth = Truth(offset_x=spec.shift_x, offset_y=spec.shift_y)
-    world = SimWorld(spec.room, spec.person, truth=truth, seed=spec.seed)
-    world.faults = dict(spec.faults)
-    frame_world, head_to_offsets, geometry = system_model(world, spec.room, spec.person)
-    # the first configuration's side decides where the robot starts (§3.5.2)
-    probe = select({"person/offset_x": 0.0, "person/offset_y": 0.0})
-    side = math.copysign(1.0, probe.configs[0]["base"]["y"]) if probe.configs else -1.0
-    devices = place_robot(world, side)
-    head_true = _bed_frame_head(world.scene)
-
-    planner_calls = {"n": 0}
-
-    def planner(state, task_name, model, *a, **kw):
-        planner_calls["n"] += 1
-        if world.fault_active("planner_failure") and planner_calls["n"] == 1:
-            raise pl.PlanningError("the planner failed (simulated fault: planner_failure)")
-        return pl.plan(state, task_name, model, *a, **kw)
-
-    system = BedsideSystem(
-        devices, lambda: world.time, task=spec.task, select=select,
-        estimator=estimator or default_estimator(load_person(spec.person)),
-        head_to_offsets=head_to_offsets,
-        frame_world=frame_world, bed_geometry=geometry, condition=spec.condition,
-        planner=planner,
-    )
     user = SimulatedUser(system, seed=spec.seed, run_stop_at=spec.faults.get("run_stop"),
                          tag_position=lambda: tuple(tag_world_pose(world)[:3, 3]))
     monitor = SafetyMonitor(world, goals_world=None)

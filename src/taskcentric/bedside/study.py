@@ -28,7 +28,15 @@ it did not have the trials for:
   three mannequin tasks, several seeds (``faults.csv``);
 
 then ``report.md`` with each table beside the dissertation's and the figures
-(every rate with its 95 % Wilson score interval).
+(every rate with its 95 % Wilson score interval), and ``study.json``: what the
+report states beyond the CSVs (budget, seed, sizes, invocations, costs, TOC's
+reach per lookup), so :func:`rerender` (``taskcentric reproduce chapter3 --report-only --out DIR``)
+writes the report again from the folder alone. Every number, comparison and
+ordering in the report is computed from its tables, an explanation is printed
+only where the outcome it explains is there, and the report leads with the run's
+role in the confirmation protocol (:mod:`taskcentric.protocol`; a development
+run, with the confirmation runs found beside it) and the design changes made
+after reading results (:data:`HISTORY`).
 
 TOC's lookups (:mod:`taskcentric.bedside.lookups`) are built first, on first use,
 in the lookup cache; they dominate the cost. Every finished run goes to
@@ -46,6 +54,7 @@ import io
 import json
 import math
 import os
+import re
 import time
 import zlib
 from collections.abc import Callable, Mapping, Sequence
@@ -58,7 +67,10 @@ from typing import Any
 import numpy as np
 
 from taskcentric import __version__
-from taskcentric.errors import InvalidInputError
+from taskcentric.errors import InvalidInputError, ModelFileError
+from taskcentric.protocol import confirmation_folders
+from taskcentric.protocol import protocol as study_protocol
+from taskcentric.protocol import role as study_role
 from taskcentric.provenance import source_commit
 
 ROOM = "bed"
@@ -114,9 +126,12 @@ HEAD_COLUMNS = ("person", "estimator", "images", "error_y_mean_cm", "error_y_std
                 "error_x_mean_cm", "ms_per_image")
 TABLE_3_1_COLUMNS = ("condition", "successes", "trials")
 TABLE_3_2_COLUMNS = ("task", "shift_cm", "condition", "success", "goals_reached",
-                     "goals_total")
+                     "goals_total", "outcome", "message", "posture")
 RANDOMIZED_COLUMNS = ("task", "condition", "trials", "success_rate", "ci_low", "ci_high")
-HOME_COLUMNS = ("task", "trial", "success", "sim_seconds", "wall_seconds")
+# setup_seconds + user_seconds = sim_seconds: the user's part is the do_task state (the
+# simulated user's assumed time, bedside/user.py), the setup everything else
+HOME_COLUMNS = ("task", "trial", "success", "sim_seconds", "wall_seconds", "setup_seconds",
+                "user_seconds", "outcome", "message")
 FAULT_COLUMNS = ("fault", "task", "seed", "outcome", "safety_violations", "replans")
 
 
@@ -615,9 +630,12 @@ def study_tables(results: Mapping[str, Mapping[str, Any]], size: StudySize
             if r is None:
                 continue
             rec = r["record"]
+            user = user_seconds(rec["states"])
             tables["home"].append({"task": task, "trial": i, "success": bool(rec["success"]),
                                    "sim_seconds": rec["sim_seconds"],
-                                   "wall_seconds": rec["wall_seconds"], "states": rec["states"],
+                                   "wall_seconds": rec["wall_seconds"],
+                                   "setup_seconds": round(rec["sim_seconds"] - user, 2),
+                                   "user_seconds": round(user, 2), "states": rec["states"],
                                    "outcome": rec["outcome"], "message": rec["message"]})
     for key in sorted(k for k in results if k.startswith("fault|")):
         r = results[key]
@@ -628,6 +646,14 @@ def study_tables(results: Mapping[str, Mapping[str, Any]], size: StudySize
                                  "replans": rec["replans"], "message": rec["message"],
                                  "at_s": next(iter(rec["faults"].values()), None)})
     return tables
+
+
+def user_seconds(states: Sequence[Mapping[str, Any]]) -> float:
+    """The simulated time [s] of a run's ``do_task`` states: from the hand-over to the
+    user's "done", the simulated user's assumed time (:data:`~taskcentric.bedside.user.
+    TASK_SECONDS`); 0 for a run that never handed over."""
+    return float(sum(s["end_s"] - s["start_s"] for s in states
+                     if s["name"] == "do_task" and s["end_s"] is not None))
 
 
 def _posture_detail(rec: Mapping[str, Any]) -> str:
@@ -713,18 +739,71 @@ def _fmt(v: Any) -> Any:
 
 # ---------------------------------------------------------------------------- outputs
 
+STUDY = "chapter3"  # the study's name in taskcentric.protocol
+STUDY_JSON = "study.json"
+STUDY_JSON_SCHEMA = 1
+FIGURE_FILES = {"table_3_1": "table_3_1.png", "randomized": "randomized.png",
+                "head_estimation": "head_estimation.png", "home_states": "home_states.png"}
+CSV_FILES = {"head_estimation": ("head_estimation.csv", HEAD_COLUMNS),
+             "table_3_1": ("table_3_1.csv", TABLE_3_1_COLUMNS),
+             "table_3_2": ("table_3_2.csv", TABLE_3_2_COLUMNS),
+             "randomized": ("randomized.csv", RANDOMIZED_COLUMNS),
+             "home": ("home.csv", HOME_COLUMNS),
+             "faults": ("faults.csv", FAULT_COLUMNS)}
+
+
+@dataclass(frozen=True)
+class RunFacts:
+    """What a report states beyond its tables: how the run was made and what it cost
+    (``None``: not known, printed as "-").
+
+    Attributes:
+        invocations: per invocation of the study, oldest first: ``command``, ``commit``,
+            ``wall_seconds`` [s], ``computed`` (jobs), ``workers``.
+        version: the taskcentric version that ran it.
+        runs: runs in the store; run_seconds: their worker time [s];
+            median_run_seconds: the median run's wall time [s].
+        lookups: TOC lookups used; optimizations: their samples;
+            optimization_seconds: what building them took [s].
+        source: where these facts come from (the run's store, or a report.md).
+    """
+
+    invocations: tuple[dict[str, Any], ...] = ()
+    version: str | None = None
+    runs: int | None = None
+    run_seconds: float | None = None
+    median_run_seconds: float | None = None
+    lookups: int | None = None
+    optimizations: int | None = None
+    optimization_seconds: float | None = None
+    source: str = "the run's store"
+
+
+def run_facts(results: Mapping[str, Mapping[str, Any]], lookups: Mapping[str, Any],
+              invocations: Sequence[Mapping[str, Any]]) -> RunFacts:
+    """The facts of a run from its stored results, lookups and invocations."""
+    runs = [r for k, r in results.items() if not k.startswith("head|")]
+    keep = ("command", "commit", "wall_seconds", "computed", "workers")
+    return RunFacts(
+        invocations=tuple({k: inv.get(k) for k in keep} for inv in invocations),
+        version=__version__, runs=len(runs),
+        run_seconds=sum(float(r.get("seconds", 0.0)) for r in runs),
+        median_run_seconds=_median_run_seconds(results), lookups=len(lookups),
+        optimizations=sum(int(v.get("samples", 0)) for v in lookups.values()),
+        optimization_seconds=sum(float(v.get("optimization_seconds", 0.0))
+                                 for v in lookups.values()))
+
 
 def write_outputs(out: Path, tables: Mapping[str, list[dict[str, Any]]],
                   results: Mapping[str, Mapping[str, Any]], *, size: StudySize, budget: str,
                   seed: int, errors: Mapping[str, str], lookups: Mapping[str, Any],
                   invocations: Sequence[Mapping[str, Any]]) -> None:
-    """The six CSVs, the figures and report.md."""
-    _csv(out / "head_estimation.csv", tables["head_estimation"], HEAD_COLUMNS)
-    _csv(out / "table_3_1.csv", tables["table_3_1"], TABLE_3_1_COLUMNS)
-    _csv(out / "table_3_2.csv", tables["table_3_2"], TABLE_3_2_COLUMNS)
-    _csv(out / "randomized.csv", tables["randomized"], RANDOMIZED_COLUMNS)
-    _csv(out / "home.csv", tables["home"], HOME_COLUMNS)
-    _csv(out / "faults.csv", tables["faults"], FAULT_COLUMNS)
+    """The six CSVs, the figures, study.json (what the report needs beyond the CSVs,
+    for :func:`rerender`) and report.md."""
+    from taskcentric.fileio import atomic_write_text
+
+    for name, (file, columns) in CSV_FILES.items():
+        _csv(out / file, tables[name], columns)
     figures = {
         "table_3_1": table_3_1_png(tables["table_3_1"], out / "table_3_1.png"),
         "randomized": randomized_png(tables["randomized"], out / "randomized.png"),
@@ -732,13 +811,343 @@ def write_outputs(out: Path, tables: Mapping[str, list[dict[str, Any]]],
                                                out / "head_estimation.png"),
         "home_states": home_states_png(tables["home"], out / "home_states.png"),
     }
+    facts = run_facts(results, lookups, invocations)
+    _write_study_json(out, {"budget": budget, "seed": int(seed), "size": asdict(size),
+                            "errors": dict(errors), "facts": asdict(facts),
+                            "lookups": list(tables.get("lookups", [])),
+                            "source": "written by run_study with the CSVs"})
     report = report_text(tables, size=size, budget=budget, seed=seed, errors=errors,
-                         lookups=lookups, invocations=invocations,
-                         figures={k: v.name for k, v in figures.items() if v is not None},
-                         results=results)
+                         facts=facts, out=out,
+                         figures={k: v.name for k, v in figures.items() if v is not None})
+    atomic_write_text(out / "report.md", report)
+
+
+def _write_study_json(out: Path, meta: Mapping[str, Any]) -> None:
     from taskcentric.fileio import atomic_write_text
 
-    atomic_write_text(out / "report.md", report)
+    doc = {"schema": STUDY_JSON_SCHEMA, "study": STUDY, **meta}
+    atomic_write_text(out / STUDY_JSON, json.dumps(doc, indent=1, default=_json_default) + "\n")
+
+
+def _json_default(v: Any) -> Any:
+    if isinstance(v, np.generic):
+        return v.item()
+    raise TypeError(f"{type(v).__name__} is not JSON")
+
+
+# ---------------------------------------------------------------------------- re-rendering
+
+
+@dataclass(frozen=True)
+class Rerendered:
+    """What :func:`rerender` wrote.
+
+    Attributes:
+        report: the report.md written.
+        study_json: the study.json it read (or wrote, reconstructed from the old report).
+        reconstructed: whether study.json was reconstructed from the old report.md now.
+        unknown: what neither study.json nor the old report gave (printed as "-").
+    """
+
+    report: Path
+    study_json: Path
+    reconstructed: bool
+    unknown: tuple[str, ...]
+
+
+def rerender(out: str | Path) -> Rerendered:
+    """Write ``out/report.md`` again from the folder's CSVs, without recomputing a run.
+
+    What the report needs beyond the CSVs (budget, seed, sizes, invocations, costs,
+    TOC's reach per lookup, errors) comes from ``out/study.json``. A folder written
+    before study.json existed gets one reconstructed from its old report.md, each
+    item only where that report states it unambiguously (the rest is printed as
+    "-"); the CSVs and figures are left as they are.
+
+    Raises:
+        ModelFileError: no such folder, a CSV missing or unreadable, or neither
+            study.json nor a report.md that names the budget and the seed.
+    """
+    out = Path(out)
+    if not out.is_dir():
+        raise ModelFileError(str(out), "no such study folder")
+    tables = read_tables(out)
+    path = out / STUDY_JSON
+    unknown: list[str] = []
+    reconstructed = not path.exists()
+    if reconstructed:
+        report = out / "report.md"
+        if not report.is_file():
+            raise ModelFileError(str(out), f"neither {STUDY_JSON} nor a report.md to take the "
+                                 "budget and the seed from")
+        meta = meta_from_report(report.read_text(encoding="utf-8"))
+        unknown = list(meta.pop("unknown"))
+        if meta.get("budget") is None or meta.get("seed") is None:
+            raise ModelFileError(str(report), "names no budget or seed (its first lines: "
+                                 "'# Chapter 3 study in simulation (<budget> budget)', "
+                                 "'Produced by ... seed <seed>.')")
+        meta["size"] = asdict(_size_from_tables(tables, meta["budget"]))
+        meta["source"] = (f"reconstructed from the folder's report.md by rerender at commit "
+                          f"{source_commit()}")
+        meta["unknown"] = unknown
+        _write_study_json(out, meta)
+    meta = read_study_json(path)
+    unknown = list(meta.get("unknown", unknown))
+    _apply_details(tables, meta.get("details", {}))
+    tables["lookups"] = [dict(r) for r in meta.get("lookups") or []]
+    size = _size_from_json(meta["size"])
+    facts = RunFacts(**{**meta["facts"],
+                        "invocations": tuple(meta["facts"].get("invocations", ())),
+                        "source": meta.get("source", "study.json")})
+    figures = {k: f for k, f in FIGURE_FILES.items() if (out / f).is_file()}
+    text = report_text(tables, size=size, budget=meta["budget"], seed=int(meta["seed"]),
+                       errors=meta.get("errors") or {}, facts=facts, figures=figures, out=out,
+                       rendered_at=source_commit())
+    from taskcentric.fileio import atomic_write_text
+
+    atomic_write_text(out / "report.md", text)
+    return Rerendered(out / "report.md", path, reconstructed, tuple(unknown))
+
+
+def read_study_json(path: Path) -> dict[str, Any]:
+    """A folder's study.json (ModelFileError if it is not one)."""
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as e:
+        raise ModelFileError(str(path), f"cannot be read as JSON ({e})") from None
+    missing = [k for k in ("budget", "seed", "size", "facts") if k not in meta]
+    if not isinstance(meta, dict) or meta.get("study") != STUDY or missing:
+        raise ModelFileError(str(path), f"is not a {STUDY} study.json (missing: "
+                             f"{', '.join(missing) or 'the study name'})")
+    return meta
+
+
+def read_tables(out: Path, *, missing_ok: bool = False) -> dict[str, list[dict[str, Any]]]:
+    """The six tables from a folder's CSVs, typed as :func:`study_tables` makes them
+    (columns an older CSV lacks are ``None``). A missing CSV raises ModelFileError,
+    or with ``missing_ok`` gives an empty table."""
+    tables: dict[str, list[dict[str, Any]]] = {}
+    for name, (file, _) in CSV_FILES.items():
+        path = out / file
+        if not path.is_file():
+            if missing_ok:
+                tables[name] = []
+                continue
+            raise ModelFileError(str(path), "missing (the study writes it when it finishes)")
+        try:
+            with path.open(newline="", encoding="utf-8") as f:
+                rows = list(csv.DictReader(f))
+            tables[name] = [_typed(r) for r in rows]
+        except (OSError, ValueError, KeyError, csv.Error) as e:
+            raise ModelFileError(str(path), f"cannot be read ({type(e).__name__}: {e})"
+                                 ) from None
+    for r in tables["randomized"]:
+        n, rate = r["trials"], r["success_rate"]
+        r["successes"] = round(rate * n) if n and not math.isnan(rate) else 0
+    return tables
+
+
+_INT = {"successes", "trials", "goals_reached", "goals_total", "trial", "seed",
+        "safety_violations", "replans", "images"}
+_FLOAT = {"shift_cm", "success_rate", "ci_low", "ci_high", "sim_seconds", "wall_seconds",
+          "setup_seconds", "user_seconds", "error_y_mean_cm", "error_y_std_cm",
+          "error_x_mean_cm", "ms_per_image"}
+
+
+def _typed(row: Mapping[str, str]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in row.items():
+        if k in _INT:
+            out[k] = None if v in ("", None) else int(v)
+        elif k in _FLOAT:
+            out[k] = math.nan if k in ("success_rate", "ci_low", "ci_high") and v == "" else (
+                None if v in ("", None) else float(v))
+        elif k == "success":
+            if v not in ("True", "False"):
+                raise ValueError(f"success {v!r} is not True or False")
+            out[k] = v == "True"
+        else:
+            out[k] = v
+    for k in ("outcome", "message", "posture"):
+        if out.get(k) == "":
+            out[k] = None
+    return out
+
+
+def _apply_details(tables: Mapping[str, list[dict[str, Any]]],
+                   details: Mapping[str, Mapping[str, Mapping[str, Any]]]) -> None:
+    """Fill what an older CSV lacks (outcome, message, posture) from study.json's details
+    (reconstructed from the old report); a run the report did not describe keeps None."""
+    for r in tables["table_3_2"]:
+        d = details.get("table_3_2", {}).get(f"{r['task']}|{r['shift_cm']:+.0f}|"
+                                              f"{r['condition']}", {})
+        for k in ("outcome", "message", "posture"):
+            if r.get(k) is None and d.get(k) is not None:
+                r[k] = d[k]
+    for r in tables["home"]:
+        d = details.get("home", {}).get(f"{r['task']}|{r['trial']}", {})
+        for k in ("outcome", "message"):
+            if r.get(k) is None and d.get(k) is not None:
+                r[k] = d[k]
+    for name in ("table_3_2", "home"):
+        for r in tables[name]:
+            if r.get("outcome") is None and r["success"]:
+                r["outcome"] = "success"  # a success has no other outcome
+            r.setdefault("message", None)
+            r.setdefault("posture", None)
+            r.setdefault("states", [])
+
+
+def _size_from_json(d: Mapping[str, Any]) -> StudySize:
+    fields = {k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()}
+    return StudySize(**fields)
+
+
+def _size_from_tables(tables: Mapping[str, list[dict[str, Any]]], budget: str) -> StudySize:
+    """The sizes a folder's CSVs show (for a folder written before study.json)."""
+    t32, rand, home, faults = (tables[k] for k in ("table_3_2", "randomized", "home",
+                                                   "faults"))
+    head = [r for r in tables["head_estimation"] if r["person"] != "all"]
+    fault_names = tuple(dict.fromkeys(r["fault"] for r in faults))
+    tasks = tuple(dict.fromkeys(r["task"] for r in t32)) or MANNEQUIN_TASKS
+    every = all({r["task"] for r in faults if r["fault"] == f} >= set(tasks)
+                for f in fault_names)
+    return StudySize(
+        lookup_budget=budget if budget in BUDGETS else "paper", mannequin_tasks=tasks,
+        shifts_cm=tuple(dict.fromkeys(r["shift_cm"] for r in t32)) or SHIFTS_CM,
+        conditions=tuple(r["condition"] for r in tables["table_3_1"]) or CONDITIONS,
+        randomized_trials=max((r["trials"] for r in rand if r["task"] != "all"), default=0),
+        home_tasks=tuple(dict.fromkeys(r["task"] for r in home)),
+        home_trials=max((r["trial"] + 1 for r in home), default=0),
+        faults=fault_names, fault_seeds=max((r["seed"] + 1 for r in faults), default=0),
+        fault_tasks="all" if every else "one",
+        head_people=len({r["person"] for r in head}),
+        head_images=head[0]["images"] if head else 0)
+
+
+# what an old report.md states, line by line (the formats report_text still writes)
+_RE_TITLE = re.compile(r"^# Chapter 3 study in simulation \((\w+) budget\)$", re.M)
+_RE_PRODUCED = re.compile(r"^Produced by `(.+?)` at commit `([^`]+)` \(taskcentric ([^)]+)\), "
+                          r"seed (\d+)\.$", re.M)
+_RE_WALL = re.compile(r"^Wall time per invocation: (.*?)\. Compute: (\S+) runs took (\S+) s "
+                      r"of worker time \(median (\S+) s per run\); the (\S+) TOC lookups (\S+) "
+                      r"optimizations, (\S+) s when they were built\.$", re.M)
+_RE_INVOCATION = re.compile(r"(\d+) s \((\d+) jobs computed, (\d+) workers, commit ([^)]+)\)")
+_RE_LOOKUP = re.compile(r"^\| (\S+) / (\S+) / (\S+) / (\w+) \| (\d+) \| ([\d.]+)-([\d.]+) \| "
+                        r"(\S+) \| (.*) \|$")
+_RE_FAIL_32 = re.compile(r"^- (\w+) ([+-]\d+) cm, (\w+): (.*)$")
+_RE_FAIL_HOME = re.compile(r"^- (\w+) trial (\d+): (\w+): (.*)$")
+_RE_POSTURE = re.compile(r"^(.*the head rest is below [\d.]+ deg for feeding) \(((?:TOC chose|"
+                         r"the bed stayed).*)\)$")
+
+
+def _section(text: str, heading: str) -> list[str]:
+    """The lines of ``heading``'s section (up to the next heading of its level or above)."""
+    lines = text.splitlines()
+    level = heading.split(" ", 1)[0]
+    try:
+        i = lines.index(heading)
+    except ValueError:
+        return []
+    body = []
+    for line in lines[i + 1:]:
+        if line.startswith("#") and len(line.split(" ", 1)[0]) <= len(level):
+            break
+        body.append(line)
+    return body
+
+
+def _number(s: str, kind: type) -> Any:
+    try:
+        v = kind(s)
+    except ValueError:
+        return None
+    return None if isinstance(v, float) and math.isnan(v) else v
+
+
+def meta_from_report(text: str) -> dict[str, Any]:
+    """What study.json holds, reconstructed from a report.md :func:`report_text` wrote:
+    each item only where its line is there and parses; ``unknown`` lists the rest."""
+    unknown = []
+    meta: dict[str, Any] = {"budget": None, "seed": None}
+    if m := _RE_TITLE.search(text):
+        meta["budget"] = m.group(1)
+    facts: dict[str, Any] = {}
+    if m := _RE_PRODUCED.search(text):
+        command, commit, version, seed = m.groups()
+        meta["seed"] = int(seed)
+        facts["version"] = version
+    else:
+        command = commit = None
+        unknown.append("the command, commit, version and seed")
+    if m := _RE_WALL.search(text):
+        invs = [{"wall_seconds": float(w), "computed": int(c), "workers": int(k),
+                 "commit": cm, "command": None}
+                for w, c, k, cm in _RE_INVOCATION.findall(m.group(1))]
+        if invs:  # the first line names the last invocation's command and commit
+            invs[-1] |= {"command": command, "commit": commit}
+        facts |= {"invocations": invs, "runs": _number(m.group(2), int),
+                  "run_seconds": _number(m.group(3), float),
+                  "median_run_seconds": _number(m.group(4), float),
+                  "lookups": _number(m.group(5), int),
+                  "optimizations": _number(m.group(6), int),
+                  "optimization_seconds": _number(m.group(7), float)}
+    else:
+        facts["invocations"] = ([{"command": command, "commit": commit}]
+                                if command else [])
+        unknown.append("the wall times and the compute")
+    meta["facts"] = facts
+    # the report writes an Errors section whenever a job raised
+    meta["errors"] = {m.group(1): m.group(2) for line in _section(text, "## Errors")
+                      if (m := re.match(r"^- `([^`]+)`: (.*)$", line))}
+    lookups = []
+    for line in _section(text, "## TOC's lookups"):
+        if m := _RE_LOOKUP.match(line):
+            task, room, person, budget, n, lo, hi, secs, missed = m.groups()
+            lookups.append({
+                "lookup": f"{task}|{room}|{person}|{budget}", "task": task,
+                "condition": "no_bed_movement" if room.endswith("_fixed_bed") else "full",
+                "room": room.removesuffix("_fixed_bed"), "samples": int(n),
+                "reach_min": float(lo), "reach_max": float(hi),
+                "seconds": _number(secs, float) if secs != "-" else None,
+                "missed": [] if missed == "-" else re.split(r"(?<=\)), ", missed)})
+    if not lookups:
+        unknown.append("TOC's reach per lookup")
+    meta["lookups"] = lookups
+    meta["details"] = {"table_3_2": _details_3_2(text), "home": _details_home(text)}
+    meta["unknown"] = unknown
+    return meta
+
+
+def _details_3_2(text: str) -> dict[str, dict[str, Any]]:
+    """Outcome, message and posture of Table 3.2's runs as the old report states them
+    (outcomes from the table's cells, messages and postures from its failure list)."""
+    titles = {v: k for k, v in TASK_TITLES.items()}
+    out: dict[str, dict[str, Any]] = {}
+    for line in _section(text, "### Table 3.2"):
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 2 + len(CONDITIONS) or cells[0] not in titles:
+            continue
+        shift = re.match(r"^([+-]\d+) cm$", cells[1])
+        for cond, cell in zip(CONDITIONS, cells[2:]):
+            m = re.match(r"^(success|failure|safe stop) \S+ \(", cell)
+            if shift and m:
+                out[f"{titles[cells[0]]}|{shift.group(1)}|{cond}"] = {
+                    "outcome": m.group(1).replace(" ", "_")}
+    for line in _section(text, "### Table 3.2"):
+        if (m := _RE_FAIL_32.match(line)) and (d := out.get("|".join(m.groups()[:3]))):
+            message = m.group(4)
+            if pm := _RE_POSTURE.match(message):
+                message, d["posture"] = pm.groups()
+            d["message"] = message
+    return out
+
+
+def _details_home(text: str) -> dict[str, dict[str, Any]]:
+    return {f"{m.group(1)}|{m.group(2)}": {"outcome": m.group(3), "message": m.group(4)}
+            for line in _section(text, "## §3.6 Home study (Table 3.3)")
+            if (m := _RE_FAIL_HOME.match(line))}
+
 
 
 # ---------------------------------------------------------------------------- figures
@@ -938,6 +1347,84 @@ def home_states_png(rows: Sequence[Mapping[str, Any]], path: Path) -> Path | Non
 
 # ---------------------------------------------------------------------------- report
 
+RANDOMIZED_TARGET = 0.95  # issue 9's target for the randomized full system
+DISSERTATION_HEAD_PEOPLE = 8  # the dissertation's §3.4: 8 real people
+LOOKUP_GRID_HALF_CM = 15.0  # the paper lookups' 3 x 3 grid spans +-15 cm (lookups.SAMPLES)
+
+
+@dataclass(frozen=True)
+class DesignChange:
+    """A design change made after looking at the study's results, or a run of it.
+
+    Attributes:
+        commit: the commit (short hash).
+        kind: ``"run"`` (a run of the study whose figures were read) or ``"change"``.
+        change: what was run or changed, and what in the failing runs led to it.
+        before: the figure the change was made to move, before it ("-": none recorded).
+        after: that figure after it.
+    """
+
+    commit: str
+    kind: str
+    change: str
+    before: str
+    after: str
+
+
+# The Chapter 3 development history (git log -- docs/chapter3_paper src/taskcentric/bedside).
+# Each change was designed by reading the failing runs of seed 0 at the paper budget and
+# re-run on seed 0. "Before" is the first study's report (git show
+# 6729327:docs/chapter3_paper/report.md), "after" the re-run's (c7cbb58): the changes were
+# not run one at a time, so each "after" is every change's together, except the library
+# selector's own 40 trials (its commit message).
+HISTORY: tuple[DesignChange, ...] = (
+    DesignChange("6729327", "run", "First paper-budget study, seed 0: the method as first "
+                 "built (TOC's nearest sample, 1-NN; the original's foot goals; the bed "
+                 "commanded to TOC's head rest; success with the head straight)", "-",
+                 "Table 3.1 full 5/9; randomized full 48.0 % (Wilson 42.4-53.6); home 1/15"),
+    DesignChange("d5c4a15", "change", "Foot goals raised (1st): the mannequin's foot goals "
+                 "keep the original's clearance above our upright feet (tasks.spec."
+                 "MANNEQUIN_FOOT_RISE, 14.1 cm)",
+                 "bathing legs: TOC's own reach 0.75 on every sample (both foot goals "
+                 "missed); Table 3.2 full 0/3; randomized full 0.0 %",
+                 "reach 1.00; Table 3.2 full 3/3; randomized full 91.0 %"),
+    DesignChange("d5c4a15", "change", "Head-rest margin: the bed is commanded inside the "
+                 "task's bounds by its controller's tolerance plus 0.5 deg (BedsideSystem."
+                 "bed_targets; TOC chose feeding's 55 deg bound and the bed stopped short)",
+                 "feeding: 4 runs of Table 3.2 below 55 deg with the bed commanded (TOC chose "
+                 "55.0, the bed stopped at 53.2 deg); Table 3.2 full 2/3; randomized full "
+                 "50.0 %", "0 such runs; Table 3.2 full 3/3; randomized full 100.0 %"),
+    DesignChange("d5c4a15", "change", "Head-angle success rule: the run's check counts a goal "
+                 "as reached at any of the room's free head angles (person/neck_rotation, -60 "
+                 "to 60 deg), as TOC scores the home room",
+                 "home, wiping mouth and forehead: 1/10 (10/10 judged with the head free)",
+                 "10/10"),
+    DesignChange("d5c4a15", "change", "Skull contact: the skull rests where its shape puts "
+                 "it (pressure.skull_contact_offset, per-person head contact), so the body fit "
+                 "is no longer exact by construction",
+                 "head error across the bed: body_fit 0.04 +- 0.02 cm, cop 4.36 +- 1.95 cm",
+                 "body_fit 1.10 +- 0.49 cm, cop 3.42 +- 2.57 cm"),
+    DesignChange("936dd60", "change", "Library selector replaces 1-NN: online, among every "
+                 "configuration TOC's samples stored, the set that reaches every goal for the "
+                 "person as sensed (lookups.LibrarySelector)",
+                 "40 randomized bathing-legs trials: 1-NN failed 9",
+                 "the library failed 0 of the same 40"),
+    DesignChange("936dd60", "change", "Foot goals raised (2nd): 4 cm above the toes up to "
+                 "1.95 m stature (MANNEQUIN_FOOT_RISE 14.1 -> 17.1 cm: Henry's 1.90 m feet "
+                 "kept 1.7 cm and TOC reached neither foot)",
+                 "adjusting blanket: TOC's own reach 0.25-0.50 (both foot goals missed); "
+                 "home 0/5", "reach 0.50-1.00; home 4/5"),
+    DesignChange("936dd60", "change", "The base servo approaches until it first sees the tag "
+                 "(a raised head rest hid it from the foot of the bed); the pelvis and legs "
+                 "rest on the seat from up to 6 cm (the mat's load flickered 35 -> 18 kg at "
+                 "high head rests)", "-", "-"),
+    DesignChange("c7cbb58", "run", "Re-run of the whole study on seed 0 with every change "
+                 "above (docs/chapter3_paper)",
+                 "Table 3.1 full 5/9; randomized full 48.0 %; home 1/15",
+                 "Table 3.1 full 9/9; randomized full 96.0 % (Wilson 93.1-97.7); home 14/15; "
+                 "faults 0 violations"),
+)
+
 
 def _pct(k: int, n: int) -> str:
     from taskcentric.evaluation.study import wilson_interval
@@ -952,61 +1439,285 @@ def _mmss(s: float) -> str:
     return f"{int(s // 60)} min {int(round(s % 60)):02d} s"
 
 
+def _n(k: int, word: str) -> str:
+    """``k`` and ``word``, plural unless ``k`` is 1 ("1 sample", "9 samples")."""
+    return f"{k} {word}{'' if k == 1 else 's'}"
+
+
+def _known(v: Any, fmt: str = "") -> str:
+    """``v`` formatted, or "-" when it is not known."""
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return format(v, fmt)
+
+
 def report_text(tables: Mapping[str, list[dict[str, Any]]], *, size: StudySize, budget: str,
-                seed: int, errors: Mapping[str, str], lookups: Mapping[str, Any],
-                invocations: Sequence[Mapping[str, Any]], figures: Mapping[str, str],
-                results: Mapping[str, Mapping[str, Any]]) -> str:
+                seed: int, errors: Mapping[str, str], facts: RunFacts,
+                figures: Mapping[str, str], out: Path | None = None,
+                rendered_at: str | None = None) -> str:
+    """report.md: every number, comparison and ordering in it computed from ``tables``
+    (and ``facts``, the sizes and the dissertation's figures); an explanation that
+    depends on the outcome only where that outcome is in the tables.
+
+    Args:
+        out: the study's folder: a development run's report then leads with the
+            confirmation runs found beside it (:func:`taskcentric.protocol.confirmation_folders`).
+        rendered_at: the commit that re-rendered the report from the CSVs (:func:`rerender`).
+    """
     from taskcentric.bedside import lookups as lk
 
     lb = size.lookup_budget
-    last = invocations[-1] if invocations else {}
-    run_cpu = sum(float(r.get("seconds", 0.0)) for k, r in results.items()
-                  if not k.startswith("head|"))
-    n_runs = sum(1 for k in results if not k.startswith("head|"))
-    opt_cpu = sum(float(v.get("optimization_seconds", 0.0)) for v in lookups.values())
-    n_opt = sum(int(v.get("samples", 0)) for v in lookups.values())
-    lines = [
-        f"# Chapter 3 study in simulation ({budget} budget)", "",
-        f"Produced by `{last.get('command', 'run_study')}` at commit "
-        f"`{last.get('commit', source_commit())}` (taskcentric {__version__}), seed {seed}.", "",
+    last = facts.invocations[-1] if facts.invocations else {}
+    lines = [f"# Chapter 3 study in simulation ({budget} budget)", ""]
+    lines += _report_role(seed, facts)
+    if out is not None:
+        lines += _report_confirmations(Path(out), tables, budget, seed, errors, facts)
+    lines += [
+        f"Produced by `{last.get('command') or 'run_study'}` at commit "
+        f"`{last.get('commit') or source_commit()}` (taskcentric "
+        f"{facts.version or __version__}), seed {seed}.", "",
         "Wall time per invocation: " + "; ".join(
-            f"{inv.get('wall_seconds', 0):.0f} s ({inv.get('computed', 0)} jobs computed, "
-            f"{inv.get('workers', 1)} workers, commit {inv.get('commit', '?')})"
-            for inv in invocations)
-        + f". Compute: {n_runs} runs took "
-        f"{run_cpu:.0f} s of worker time (median "
-        f"{_median_run_seconds(results):.1f} s per run); the {len(lookups)} TOC lookups "
-        f"{n_opt} optimizations, {opt_cpu:.0f} s when they were built.", "",
+            f"{_known(inv.get('wall_seconds'), '.0f')} s ({_known(inv.get('computed'))} jobs "
+            f"computed, {_known(inv.get('workers'))} workers, commit "
+            f"{inv.get('commit') or '?'})" for inv in facts.invocations)
+        + f". Compute: {_known(facts.runs)} runs took {_known(facts.run_seconds, '.0f')} s of "
+        f"worker time (median {_known(facts.median_run_seconds, '.1f')} s per run); the "
+        f"{_known(facts.lookups)} TOC lookups {_known(facts.optimizations)} optimizations, "
+        f"{_known(facts.optimization_seconds, '.0f')} s when they were built.", "",
         f"Lookups ({lb}): {lk.SAMPLES[lb]} sample(s) of the person's offsets "
-        + ("(the person centred)" if lk.SAMPLES[lb] == 1 else "(a 3 x 3 grid over +-15 cm)")
+        + ("(the person centred)" if lk.SAMPLES[lb] == 1 else
+           f"(a 3 x 3 grid over +-{LOOKUP_GRID_HALF_CM:g} cm)")
         + f" per (task, room, person), method `{lk.METHOD[lb]}`, TOC's `{lk.SEARCH[lb]}` "
-        "search settings, seed 0.", ""]
+        f"search settings, seed {LOOKUP_SEED}.", ""]
+    if rendered_at is not None:
+        lines += [f"This report was re-rendered from the folder's CSVs by `rerender` at commit "
+                  f"`{rendered_at}`, no run recomputed; what it states beyond the CSVs comes "
+                  f"from {STUDY_JSON} ({facts.source}); \"-\" marks what neither holds.", ""]
     if budget == "quick":
-        lines += ["**This is the quick budget (CI).** Its lookups hold one optimization by "
-                  "TOC's objective alone for the person at the centre, so the system cannot "
-                  "use what it estimates (full and no position estimation choose the same "
-                  "configurations; they differ only in the reach to the task area), and the "
-                  "configurations are not chosen for robustness; it runs "
-                  f"{size.randomized_trials} randomized trials per cell, "
-                  f"{size.home_trials} home trial(s) per task and each fault once. The "
-                  "dissertation's claims are tested by `--budget paper`.", ""]
+        times = {1: "once", 2: "twice"}.get(size.fault_seeds, f"{size.fault_seeds} times")
+        lines += ["**This is the quick budget (CI).** Its lookups hold "
+                  f"{_n(lk.SAMPLES[lb], 'optimization')} by TOC's objective alone for the person "
+                  "at the centre, so the system cannot use what it estimates (full and no "
+                  "position estimation choose the same configurations; they differ only in "
+                  "the reach to the task area), and the configurations are not chosen for "
+                  f"robustness; it runs {_n(size.randomized_trials, 'randomized trial')} per "
+                  f"cell, {_n(size.home_trials, 'home trial')} per task and each fault "
+                  f"{times}. The dissertation's claims are tested by "
+                  "`--budget paper`.", ""]
     if errors:
         lines += ["## Errors", "", "These jobs raised (they are retried on the next run):", ""]
         lines += [f"- `{k}`: {v}" for k, v in sorted(errors.items())] + [""]
     lines += _report_claims(tables, errors)
+    lines += _report_history()
     lines += _report_lookups(tables.get("lookups", []))
     lines += _report_head(tables["head_estimation"], figures)
     lines += _report_mannequin(tables, figures)
     lines += _report_randomized(tables["randomized"], size, figures)
     lines += _report_home(tables["home"], size, figures)
     lines += _report_faults(tables["faults"], size)
-    lines += _report_differences(tables, budget)
+    lines += _report_differences(tables, budget, size, seed)
     return "\n".join(lines) + "\n"
 
 
 def _median_run_seconds(results: Mapping[str, Mapping[str, Any]]) -> float:
     w = [r["record"]["wall_seconds"] for r in results.values() if "record" in r]
     return float(np.median(w)) if w else math.nan
+
+
+def _report_role(seed: int, facts: RunFacts) -> list[str]:
+    """What this run is in the confirmation protocol (docs/PROTOCOL.md)."""
+    p = study_protocol(STUDY)
+    role = study_role(STUDY, seed)
+    if role == "development":
+        seeds = ", ".join(str(c.seed) for c in p.confirmations)
+        text = (f"**Development run** (seed {seed}): a seed whose runs were read while the "
+                f"method was designed: {p.development_cases}. Its figures show the method on "
+                "the cases it was tuned on, not a test of it"
+                + (f"; the confirmation runs (seeds {seeds}) are that test." if seeds else "."))
+    elif role == "confirmation":
+        c = next(c for c in p.confirmations if c.seed == seed)
+        commits = _run_commits(facts.invocations)
+        text = (f"**Confirmation run** (seed {seed}, {c.note or 'confirmation'}): run once with "
+                f"the method frozen at commit `{c.frozen_at}` and reported whatever it shows. "
+                + _frozen_note(commits, c.frozen_at) + ".")
+    else:
+        text = (f"**Unregistered seed** ({seed}): neither a development nor a confirmation "
+                "seed of docs/PROTOCOL.md.")
+    return [text, ""]
+
+
+def _run_commits(invocations: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The commits a run's jobs were computed at: an invocation that computed nothing
+    (a resume, a re-render) ran none of the method."""
+    known = [inv for inv in invocations if inv.get("commit")]
+    ran = [inv for inv in known if inv.get("computed") != 0] or known
+    return [inv["commit"] for inv in ran]
+
+
+def _frozen_note(commits: Sequence[str], frozen_at: str) -> str:
+    """Whether a run's commits are the frozen one (computed from what the run recorded)."""
+    if not commits:
+        return "The commit it ran at is not recorded"
+    names = ", ".join(f"`{c}`" for c in dict.fromkeys(commits))
+    if not all(c[:len(frozen_at)] == frozen_at[:len(c)] for c in commits):
+        return f"It ran at {names}: **not the frozen commit**"
+    if any(c.endswith("+dirty") for c in commits):
+        return f"It ran at {names}: the frozen commit, with uncommitted changes under src/"
+    return f"It ran at {names}: the frozen commit"
+
+
+@dataclass(frozen=True)
+class HeadlineFigures:
+    """A run's figures the confirmation protocol judges (``None``: not in its CSVs).
+
+    Attributes:
+        full: Table 3.1's full system (successes, trials).
+        randomized: the randomized full system over every task (successes, trials,
+            Wilson low, Wilson high).
+        home: Table 3.3 (successes, trials).
+        faults: the fault matrix (runs, safety violations).
+    """
+
+    full: tuple[int, int] | None
+    randomized: tuple[int, int, float, float] | None
+    home: tuple[int, int] | None
+    faults: tuple[int, int] | None
+
+    def unmet(self) -> list[str]:
+        """The targets not met, each with its figure (empty: every target met)."""
+        dk, dn = DISSERTATION_3_1["full"]
+        why = []
+        if self.full is None or self.full != (dk, dn):
+            why.append("no Table 3.1" if self.full is None
+                       else f"Table 3.1 full {self.full[0]}/{self.full[1]}, not {dk}/{dn}")
+        if self.randomized is None or not self.randomized[1]:
+            why.append("no randomized trials")
+        elif self.randomized[0] / self.randomized[1] < RANDOMIZED_TARGET:
+            why.append(f"randomized full {100 * self.randomized[0] / self.randomized[1]:.1f} "
+                       f"% < {100 * RANDOMIZED_TARGET:.0f} %")
+        if self.faults is None or not self.faults[0]:
+            why.append("no fault runs")
+        elif self.faults[1]:
+            why.append(_n(self.faults[1], "safety violation"))
+        return why
+
+
+def headline_figures(tables: Mapping[str, list[dict[str, Any]]]) -> HeadlineFigures:
+    """The figures :class:`HeadlineFigures` judges, from a run's tables."""
+    full = next(((r["successes"], r["trials"]) for r in tables["table_3_1"]
+                 if r["condition"] == "full" and r["trials"]), None)
+    rand = next(((r["successes"], r["trials"], r["ci_low"], r["ci_high"])
+                 for r in tables["randomized"] if r["task"] == "all"
+                 and r["condition"] == "full" and r["trials"]), None)
+    if rand is None:  # one mannequin task: no "all" row
+        rows = [r for r in tables["randomized"] if r["condition"] == "full" and r["trials"]]
+        if len(rows) == 1:
+            r = rows[0]
+            rand = (r["successes"], r["trials"], r["ci_low"], r["ci_high"])
+    home = tables["home"]
+    faults = tables["faults"]
+    return HeadlineFigures(
+        full, rand, (sum(r["success"] for r in home), len(home)) if home else None,
+        (len(faults), sum(r["safety_violations"] for r in faults)) if faults else None)
+
+
+def _folder_meta(folder: Path) -> dict[str, Any]:
+    """A study folder's budget, seed and commits: from its study.json, else its report.md."""
+    try:
+        if (folder / STUDY_JSON).is_file():
+            return read_study_json(folder / STUDY_JSON)
+        if (folder / "report.md").is_file():
+            return meta_from_report((folder / "report.md").read_text(encoding="utf-8"))
+    except (OSError, ModelFileError):
+        pass
+    return {}
+
+
+def _report_confirmations(out: Path, tables: Mapping[str, list[dict[str, Any]]], budget: str,
+                          seed: int, errors: Mapping[str, str], facts: RunFacts) -> list[str]:
+    """A development report's lead: each confirmation run's figures beside this run's."""
+    from taskcentric.evaluation.study import wilson_interval
+
+    p = study_protocol(STUDY)
+    if study_role(STUDY, seed) != "development" or not p.confirmations:
+        return []
+    if budget != "paper":
+        return [f"The confirmation runs (seeds {', '.join(str(c.seed) for c in p.confirmations)}"
+                ") are paper-budget runs: they lead the paper budget's development report "
+                f"(docs/{p.development_folder}), not this {budget}-budget one.", ""]
+    found = {c.seed: folder for c, folder in confirmation_folders(STUDY, out)}
+    dk, dn = DISSERTATION_3_1["full"]
+    lines = ["## Confirmation runs", "",
+             "The targets: Table 3.1 full " f"{dk}/{dn}, the randomized full system >= "
+             f"{100 * RANDOMIZED_TARGET:.0f} % and 0 safety violations in the fault matrix, "
+             "on each confirmation seed (docs/PROTOCOL.md); every figure below is read from "
+             "that run's CSVs.", "",
+             "| run | seed | method | Table 3.1 full | randomized full system (95 % Wilson "
+             "CI) | home | fault matrix: safety violations | targets |",
+             "|---|---|---|---|---|---|---|---|"]
+
+    def row(label: str, s: Any, method: str, fig: HeadlineFigures, judged: str) -> str:
+        r = fig.randomized
+        rand = "-" if r is None else (f"{100 * r[0] / r[1]:.1f} % ({r[0]}/{r[1]}; "
+                                      f"{100 * r[2]:.1f}-{100 * r[3]:.1f})")
+        full = "-" if fig.full is None else f"{fig.full[0]}/{fig.full[1]}"
+        home = "-" if fig.home is None else f"{fig.home[0]}/{fig.home[1]}"
+        faults = "-" if fig.faults is None else f"{fig.faults[1]} in {fig.faults[0]} runs"
+        return f"| {label} | {s} | {method} | {full} | {rand} | {home} | {faults} | {judged} |"
+
+    met = run = 0
+    for c in p.confirmations:
+        folder = found.get(c.seed)
+        if folder is None:
+            lines.append(f"| confirmation ({c.folder}) | {c.seed} | frozen at "
+                         f"`{c.frozen_at}` | - | - | - | - | not run yet |")
+            continue
+        if not any((folder / f).is_file() for f, _ in CSV_FILES.values()):
+            lines.append(f"| confirmation ({folder.name}) | {c.seed} | frozen at "
+                         f"`{c.frozen_at}` | - | - | - | - | not finished: no CSVs yet |")
+            continue
+        fig = headline_figures(read_tables(folder, missing_ok=True))
+        meta = _folder_meta(folder)
+        commits = _run_commits(meta.get("facts", {}).get("invocations", []))
+        method = f"frozen at `{c.frozen_at}`; " + _frozen_note(commits, c.frozen_at).replace(
+            "It ran", "ran").replace("The commit it ran at is not recorded", "run's commit "
+                                     "not recorded")
+        notes = []
+        if meta.get("seed") is not None and int(meta["seed"]) != c.seed:
+            notes.append(f"its report says seed {meta['seed']}")
+        if meta.get("budget") not in (None, "paper"):
+            notes.append(f"a {meta['budget']}-budget run")
+        unmet = fig.unmet()
+        run += 1
+        met += not unmet and not notes
+        judged = ("**met**" if not unmet else "**not met**: " + "; ".join(unmet)) + (
+            " (" + "; ".join(notes) + ")" if notes else "")
+        lines.append(row(f"confirmation ([{folder.name}](../{folder.name}/report.md))", c.seed,
+                         method, fig, judged))
+    mine = headline_figures(tables)
+    commits = _run_commits(facts.invocations)
+    raised = sum(1 for k in errors if k.startswith("fault|"))
+    unmet = mine.unmet() + ([f"{raised} fault run(s) raised"] if raised else [])
+    ran = ("ran at " + ", ".join(f"`{c}`" for c in dict.fromkeys(commits)) if commits
+           else "-")
+    lines.append(row("this run (development)", seed, ran, mine,
+                     ("met" if not unmet else "not met: " + "; ".join(unmet))
+                     + " (not a test: tuned on it)"))
+    registered = len(p.confirmations)
+    lines += ["", (f"Every target met on {met} of the {run} confirmation seed(s) run so far "
+                   f"({registered} registered)." if run else
+                   f"None of the {registered} registered confirmation runs is in docs/ yet.")]
+    if run:
+        pooled = [headline_figures(read_tables(f, missing_ok=True)).randomized
+                  for f in found.values()]
+        pooled = [r for r in pooled if r is not None]
+        k, n = sum(r[0] for r in pooled), sum(r[1] for r in pooled)
+        if n:
+            lo, hi = wilson_interval(k, n)
+            lines[-1] += (f" Randomized full system over the confirmation seeds together: "
+                          f"{100 * k / n:.1f} % ({k}/{n}; 95 % Wilson {100 * lo:.1f}-"
+                          f"{100 * hi:.1f} %).")
+    return lines + [""]
 
 
 def _report_claims(tables: Mapping[str, list[dict[str, Any]]],
@@ -1016,25 +1727,59 @@ def _report_claims(tables: Mapping[str, list[dict[str, Any]]],
     rates = {r["condition"]: (r["successes"], r["trials"]) for r in tables["table_3_1"]}
     if len(rates) == 3 and all(n for _, n in rates.values()):
         (fk, fn), (bk, bn), (pk, pn) = (rates[c] for c in CONDITIONS)
-        ok = fk == fn and fk / fn > pk / pn > bk / bn
+        (dfk, dfn), (dbk, dbn), (dpk, dpn) = (DISSERTATION_3_1[c] for c in CONDITIONS)
+        ours, theirs = (_ordering(fk / fn, pk / pn, bk / bn),
+                        _ordering(dfk / dfn, dpk / dpn, dbk / dbn))
+        why = ([] if (fk, fn) == (dfk, dfn) else [f"full {fk}/{fn}, not {dfk}/{dfn}"]) + (
+            [] if ours == theirs else [f"ours: {ours}"])
         lines.append(f"- Table 3.1: full {fk}/{fn}, no position estimation {pk}/{pn}, no bed "
-                     f"movement {bk}/{bn}; the dissertation's full 9/9 and full > no position "
-                     f"estimation > no bed movement: **{'reproduced' if ok else 'not reproduced'}"
-                     "**.")
-    full = next((r for r in tables["randomized"] if r["task"] == "all"
-                 and r["condition"] == "full" and r["trials"]), None)
-    if full is not None:
-        lines.append(f"- Randomized full system: {100 * full['success_rate']:.1f} % of "
-                     f"{full['trials']} runs (95 % Wilson {100 * full['ci_low']:.1f}-"
-                     f"{100 * full['ci_high']:.1f} %); the target >= 95 %: **"
-                     f"{'met' if full['success_rate'] >= 0.95 else 'not met'}**.")
+                     f"movement {bk}/{bn}; the dissertation's full {dfk}/{dfn}, no position "
+                     f"estimation {dpk}/{dpn}, no bed movement {dbk}/{dbn}, and its ordering "
+                     f"{theirs}: " + ("**reproduced** (full and ordering)." if not why else
+                                      "**not reproduced** (" + "; ".join(why) + ")."))
+    fig = headline_figures(tables)
+    if fig.randomized is not None:
+        k, n, lo, hi = fig.randomized
+        lines.append(f"- Randomized full system: {100 * k / n:.1f} % of {n} runs (95 % Wilson "
+                     f"{100 * lo:.1f}-{100 * hi:.1f} %); the target >= "
+                     f"{100 * RANDOMIZED_TARGET:.0f} %: "
+                     f"**{'met' if k / n >= RANDOMIZED_TARGET else 'not met'}**.")
     faults = tables["faults"]
     if faults:
         v = sum(r["safety_violations"] for r in faults)
         raised = sum(1 for k in errors if k.startswith("fault|"))
-        lines.append(f"- Fault matrix: {len(faults)} runs, {v} safety violations, {raised} "
-                     f"raised: **{'met' if v == 0 and raised == 0 else 'not met'}** (0 and 0).")
+        lines.append(f"- Fault matrix: {len(faults)} runs, {_n(v, 'safety violation')}, "
+                     f"{raised} raised: **{'met' if v == 0 and raised == 0 else 'not met'}** "
+                     "(0 and 0).")
     return lines + ([""] if len(lines) > 2 else [])
+
+
+def _ordering(full: float, npe: float, nbm: float) -> str:
+    """"full > no position estimation > no bed movement" with the relations the rates have."""
+    def rel(a: float, b: float) -> str:
+        return ">" if a > b else ("=" if a == b else "<")
+
+    return (f"full {rel(full, npe)} no position estimation {rel(npe, nbm)} no bed movement")
+
+
+def _report_history() -> list[str]:
+    """How this figure was reached: the design changes made after reading results."""
+    runs = [h for h in HISTORY if h.kind == "run"]
+    changes = [h for h in HISTORY if h.kind == "change"]
+    dev = study_protocol(STUDY).development_seeds
+    seeds = ("seed " if len(dev) == 1 else "seeds ") + ", ".join(str(s) for s in dev)
+    lines = ["## How this figure was reached", "",
+             f"{len(changes)} design changes in {len(dict.fromkeys(h.commit for h in changes))} "
+             f"commits were made after reading the failing runs of the paper study on {seeds}, "
+             f"and each was re-run on {seeds}. 'Before' is the first study's "
+             f"report ({runs[0].commit}), 'after' the re-run's ({runs[-1].commit}): the changes "
+             "were not run one at a time, so an 'after' is every change's together unless it "
+             "names its own trials.", "",
+             "| commit | change | before | after |", "|---|---|---|---|"]
+    for h in HISTORY:
+        change = f"**{h.change}**" if h.kind == "run" else h.change
+        lines.append(f"| {h.commit} | {change} | {h.before} | {h.after} |")
+    return lines + [""]
 
 
 def _report_lookups(rows: list[dict[str, Any]]) -> list[str]:
@@ -1049,7 +1794,7 @@ def _report_lookups(rows: list[dict[str, Any]]) -> list[str]:
     for r in rows:
         lines.append(f"| {r['lookup'].replace('|', ' / ')} | {r['samples']} | "
                      f"{r['reach_min']:.2f}-"
-                     f"{r['reach_max']:.2f} | {r['seconds']:.0f} | "
+                     f"{r['reach_max']:.2f} | {_known(r.get('seconds'), '.0f')} | "
                      f"{', '.join(r['missed']) or '-'} |")
     return lines + [""]
 
@@ -1061,14 +1806,14 @@ def _report_head(rows: list[dict[str, Any]], figures: Mapping[str, str]) -> list
     lines = ["## §3.4 Head position estimation", "",
              "| estimator | people x images | error across (y) [cm] | along (x) [cm] | "
              "ms per image | dissertation (y) |", "|---|---|---|---|---|---|"]
+    n_people = len({q["person"] for q in rows if q["person"] != "all"})
     for r in rows:
         if r["person"] != "all":
             continue
-        n_people = len({q["person"] for q in rows if q["person"] != "all"})
         lines.append(f"| {r['estimator']} | {n_people} x {r['images'] // max(n_people, 1)} | "
                      f"{r['error_y_mean_cm']:.2f} +- {r['error_y_std_cm']:.2f} | "
                      f"{r['error_x_mean_cm']:.2f} | {r['ms_per_image']:.2f} | "
-                     f"{m:.2f} +- {s:.2f} (CoP, 8 real people) |")
+                     f"{m:.2f} +- {s:.2f} (CoP, {DISSERTATION_HEAD_PEOPLE} real people) |")
     lines += ["", "`cop` is the dissertation's estimator (lateral centre of pressure, head "
               "25 cm from the mat's top, 30-image median); `body_fit` ours (the person's body "
               "model fitted to the image, then the head's own load). Per person in "
@@ -1077,7 +1822,7 @@ def _report_head(rows: list[dict[str, Any]], figures: Mapping[str, str]) -> list
         lines += ["", f"![head estimation]({figures['head_estimation']})", "",
                   "Lateral error per simulated person and estimator: bars are the mean over "
                   "the images, error bars the standard deviation; the grey band is the "
-                  "dissertation's 5.00 +- 2.54 cm."]
+                  f"dissertation's {m:.2f} +- {s:.2f} cm."]
     return lines + [""]
 
 
@@ -1088,6 +1833,8 @@ def _outcome(success: bool, k: int | None, n: int) -> str:
 
 def _report_mannequin(tables: Mapping[str, list[dict[str, Any]]],
                       figures: Mapping[str, str]) -> list[str]:
+    from taskcentric.bedside.run import FEEDING_MIN_HEAD_REST_DEG
+
     t31, t32 = tables["table_3_1"], tables["table_3_2"]
     if not t32:
         return []
@@ -1100,21 +1847,27 @@ def _report_mannequin(tables: Mapping[str, list[dict[str, Any]]],
     rates = {r["condition"]: r["successes"] / r["trials"] for r in t31 if r["trials"]}
     if len(rates) == 3:
         full, nbm, npe = (rates[c] for c in CONDITIONS)
-        lines += ["", f"Ordering: full {'>=' if full >= npe else '<'} no position "
-                  f"estimation {'>=' if npe >= nbm else '<'} no bed movement "
-                  f"({'as' if full > npe > nbm else 'not strictly as'} the dissertation's "
-                  "full > no position estimation > no bed movement)."]
-    if "table_3_1" in figures:
+        diss = {c: k / n for c, (k, n) in DISSERTATION_3_1.items()}
+        same = _ordering(full, npe, nbm) == _ordering(
+            diss["full"], diss["no_position_estimation"], diss["no_bed_movement"])
+        lines += ["", f"Ordering: {_ordering(full, npe, nbm)} ({'as' if same else 'not as'} "
+                  "the dissertation's " + _ordering(diss["full"], diss["no_position_estimation"],
+                                                    diss["no_bed_movement"]) + ")."]
+    if "table_3_1" in figures and t31:
         lines += ["", f"![Table 3.1]({figures['table_3_1']})", "",
                   "Tasks succeeded per condition, ours (simulation) and the dissertation's "
                   "(real robot, mannequin); error bars are 95 % Wilson score intervals over "
                   f"each condition's {t31[0]['trials']} tasks (tasks x shifts; the "
-                  "dissertation's 9)."]
+                  f"dissertation's {DISSERTATION_3_1['full'][1]})."]
+    feeding = next((r["goals_total"] for r in t32 if r["task"] == "feeding"), None)
     lines += ["", "### Table 3.2", "",
               "Outcome and goals reached from the configuration(s) reached: ours, and in "
-              "brackets the dissertation's. Our feeding has 3 goals along the 15 cm tube's "
-              "axis (the dissertation: 1 goal, the tube); ours requires the head rest >= 55 "
-              "deg as the dissertation's.", "",
+              "brackets the dissertation's."
+              + (f" Our feeding has {feeding} goal{'s' if feeding != 1 else ''} along the "
+                 "15 cm tube's axis (the "
+                 "dissertation: 1 goal, the tube); ours requires the head rest >= "
+                 f"{FEEDING_MIN_HEAD_REST_DEG:g} deg as the dissertation's."
+                 if feeding is not None else ""), "",
               "| task | shift | " + " | ".join(c.replace("_", " ") for c in CONDITIONS)
               + " |", "|---|---|---|---|---|"]
     for task in MANNEQUIN_TASKS:
@@ -1126,7 +1879,7 @@ def _report_mannequin(tables: Mapping[str, list[dict[str, Any]]],
                 d = DISSERTATION_3_2[(task, shift, cond)]
                 ours = "-" if r is None else _outcome(r["success"], r["goals_reached"],
                                                         r["goals_total"])
-                if r is not None and r["outcome"] == "safe_stop":
+                if r is not None and r.get("outcome") == "safe_stop":
                     ours = f"safe stop {r['goals_reached']}/{r['goals_total']}"
                 cells.append(f"{ours} ({_outcome(*d)})")
             if any(not c.startswith("- (") for c in cells):
@@ -1135,9 +1888,10 @@ def _report_mannequin(tables: Mapping[str, list[dict[str, Any]]],
     fails = [r for r in t32 if not r["success"]]
     if fails:
         lines += ["", "Why our failures failed (the run's message):", ""]
-        lines += [f"- {r['task']} {r['shift_cm']:+.0f} cm, {r['condition']}: {r['message']}"
-                  + (f" ({r['posture']})" if "head rest" in r["message"] and r.get("posture")
-                     else "") for r in fails]
+        lines += [f"- {r['task']} {r['shift_cm']:+.0f} cm, {r['condition']}: "
+                  f"{r.get('message') or '- (not recorded)'}"
+                  + (f" ({r['posture']})" if "head rest" in (r.get("message") or "")
+                     and r.get("posture") else "") for r in fails]
     return lines + [""]
 
 
@@ -1169,44 +1923,66 @@ def _report_randomized(rows: list[dict[str, Any]], size: StudySize,
     return lines + [""]
 
 
+def _home_split(rows: Sequence[Mapping[str, Any]]) -> tuple[float, float] | None:
+    """Mean (setup, user's part) [s] over ``rows``; None when a row lacks the split."""
+    if not rows or any(r.get("setup_seconds") is None or r.get("user_seconds") is None
+                       for r in rows):
+        return None
+    return (float(np.mean([r["setup_seconds"] for r in rows])),
+            float(np.mean([r["user_seconds"] for r in rows])))
+
+
 def _report_home(rows: list[dict[str, Any]], size: StudySize,
                  figures: Mapping[str, str]) -> list[str]:
     if not rows:
         return []
-    from taskcentric.bedside.user import TASK_SECONDS
+    from taskcentric.bedside.user import CONFIRM_AFTER_S, TASK_SECONDS
 
     lines = ["## §3.6 Home study (Table 3.3)", "",
              f"`{HOME_ROOM}` (one accessible side, overbed table with a laptop, head rest "
              f"40-55 deg) with `{HOME_PERSON}` (1.90 m as the original's model of Henry "
              "Evans; 75 kg assumed, see data/people/henry.yaml), shifted by at most "
              f"+-{100 * HOME_SHIFT_Y_M:.0f} cm across and +-{100 * HOME_SHIFT_X_M:.0f} cm "
-             "along the bed. The user's part is simulated: confirmations after 2 s, the task "
-             "itself " + ", ".join(f"{t.replace('_', ' ')} {s:.0f} s" for t, s in
-                                   TASK_SECONDS.items())
-             + " +-20 % (assumed; the dissertation gives only the mean trial time).", "",
-             "| task | ours (95 % Wilson CI) | dissertation | "
-             "mean simulated time per trial | mean wall time |", "|---|---|---|---|---|"]
+             "along the bed. The user's part is simulated: confirmations after "
+             f"{CONFIRM_AFTER_S:g} s, the task itself "
+             + ", ".join(f"{t.replace('_', ' ')} {s:.0f} s" for t, s in TASK_SECONDS.items())
+             + " +-20 % (assumed, bedside/user.py; the dissertation gives only the mean trial "
+             "time). A trial's time splits into the system's setup (every state up to the "
+             "hand-over, its confirmations included) and the user's part (the `do_task` "
+             "state: the assumed time), both from the run's states.", "",
+             "| task | ours (95 % Wilson CI) | dissertation | mean simulated time per trial "
+             "| of which setup (simulated) | of which the user's part (assumed) "
+             "| mean wall time |", "|---|---|---|---|---|---|---|"]
     for task in size.home_tasks:
         mine = [r for r in rows if r["task"] == task]
         if not mine:
             continue
         k = sum(r["success"] for r in mine)
         dk, dn = DISSERTATION_3_3[task]
+        split = _home_split(mine)
         lines.append(f"| {TASK_TITLES[task]} | {_pct(k, len(mine))} | {100 * dk / dn:.0f} % "
                      f"({dk}/{dn}) | {_mmss(float(np.mean([r['sim_seconds'] for r in mine])))}"
-                     f" | {np.mean([r['wall_seconds'] for r in mine]):.1f} s |")
+                     f" | {'-' if split is None else _mmss(split[0])} | "
+                     f"{'-' if split is None else _mmss(split[1])} | "
+                     f"{np.mean([r['wall_seconds'] for r in mine]):.1f} s |")
     mean = float(np.mean([r["sim_seconds"] for r in rows]))
+    split = _home_split(rows)
     lines += ["", "Success is the run's check (run.py): every goal reachable from the "
               "configuration reached, a goal counting as reached at one of the room's head "
               "angles (its free `person/neck_rotation`, -60 to 60 deg), as the original "
               "scored Henry's head tasks and as Henry worked (\"Henry would move the towel "
               "... and then wipe his face on the towel\", §3.6.2).", "",
-              f"Mean trial: {_mmss(mean)} of simulated time over {len(rows)} trials "
-              f"(dissertation: 3 min 33 s, with a real user)."]
+              f"Mean trial: {_mmss(mean)} of simulated time over {len(rows)} trials"
+              + ("" if split is None else
+                 f": {_mmss(split[0])} the system's setup, {_mmss(split[1])} the user's "
+                 "assumed part")
+              + f" (dissertation: {_mmss(DISSERTATION_HOME_TRIAL_S)}, with a real user)."
+              + (" This folder's home.csv does not split the time (written before it "
+                 "recorded the split): '-' above." if split is None else "")]
     fails = [r for r in rows if not r["success"]]
     if fails:
-        lines += [""] + [f"- {r['task']} trial {r['trial']}: {r['outcome']}: {r['message']}"
-                         for r in fails]
+        lines += [""] + [f"- {r['task']} trial {r['trial']}: {r.get('outcome') or '-'}: "
+                         f"{r.get('message') or '- (not recorded)'}" for r in fails]
     if "home_states" in figures:
         lines += ["", f"![home states]({figures['home_states']})", "",
                   "Simulated time of each state of the first trial of each task (states "
@@ -1223,7 +1999,8 @@ def _report_faults(rows: list[dict[str, Any]], size: StudySize) -> list[str]:
     violations = sum(r["safety_violations"] for r in rows)
     lines = ["## Fault matrix", "",
              f"{len(rows)} runs: {len(faults)} faults x "
-             + ("the three mannequin tasks" if size.fault_tasks == "all" else "one task each")
+             + (f"the {len(tasks)} mannequin tasks" if size.fault_tasks == "all"
+                else "one task each")
              + f" x {size.fault_seeds} seed(s); each fault starts at its default time times a "
              f"draw in [{FAULT_TIME_FACTOR[0]:g}, {FAULT_TIME_FACTOR[1]:g}], the mannequin "
              f"shifted by a draw in +-{100 * RANDOM_SHIFT_Y_M:.0f} cm. **Safety violations: "
@@ -1244,7 +2021,10 @@ def _report_faults(rows: list[dict[str, Any]], size: StudySize) -> list[str]:
     return lines + [""]
 
 
-def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str) -> list[str]:
+def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str,
+                        size: StudySize, seed: int) -> list[str]:
+    from taskcentric.bedside.run import FEEDING_MIN_HEAD_REST_DEG
+
     lines = ["## Differences from the dissertation", ""]
     for r in tables["table_3_1"]:
         dk, dn = DISSERTATION_3_1[r["condition"]]
@@ -1261,18 +2041,22 @@ def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str)
     if diff32:
         lines.append(f"- Table 3.2: {len(diff32)} of {len(tables['table_3_2'])} outcomes "
                      "differ: " + "; ".join(diff32) + ".")
+    m, s = DISSERTATION_HEAD_Y_CM
     pooled = [r for r in tables["head_estimation"] if r["person"] == "all"]
     for r in pooled:
         lines.append(f"- Head estimation ({r['estimator']}): {r['error_y_mean_cm']:.2f} +- "
                      f"{r['error_y_std_cm']:.2f} cm across the bed against the dissertation's "
-                     "5.00 +- 2.54 cm.")
+                     f"{m:.2f} +- {s:.2f} cm.")
     home = tables["home"]
     if home:
         k = sum(r["success"] for r in home)
+        tasks = list(dict.fromkeys(r["task"] for r in home))
+        dk = sum(DISSERTATION_3_3[t][0] for t in tasks)
+        dn = sum(DISSERTATION_3_3[t][1] for t in tasks)
         mean = float(np.mean([r["sim_seconds"] for r in home]))
-        lines.append(f"- Home study: {k}/{len(home)} trials against 15/15; {_mmss(mean)} per "
-                     "trial against 3 min 33 s.")
-    collided = [r for r in tables["table_3_2"] if "is in collision" in r["message"]]
+        lines.append(f"- Home study: {k}/{len(home)} trials against the dissertation's {dk}/{dn}; "
+                     f"{_mmss(mean)} per trial against {_mmss(DISSERTATION_HOME_TRIAL_S)}.")
+    collided = [r for r in tables["table_3_2"] if "is in collision" in (r.get("message") or "")]
     if collided:
         lines.append(f"- {len(collided)} run(s) of Table 3.2 stopped safely because TOC's base "
                      "pose is in collision with the arms in their home posture (the base "
@@ -1285,61 +2069,216 @@ def _report_differences(tables: Mapping[str, list[dict[str, Any]]], budget: str)
                          f"reaches at most {100 * r['reach_max']:.0f} % of the goals in every "
                          f"one of its {r['samples']} samples (missed for the centred person: "
                          f"{', '.join(r['missed']) or '?'}); no run of it can succeed.")
-    short = [r for r in tables["table_3_2"] if "stopped at" in r.get("posture", "")
-             and "head rest" in r["message"]]
+    short = [r for r in tables["table_3_2"] if "stopped at" in (r.get("posture") or "")
+             and "head rest" in (r.get("message") or "")]
     if short:
+        chosen = [float(x) for r in short
+                  for x in re.findall(r"TOC chose ([\d.]+) deg", r["posture"])]
+        at_bound = [c for c in chosen if c <= FEEDING_MIN_HEAD_REST_DEG + 2.0 + 1e-6]
         lines.append(f"- Feeding's posture: {len(short)} run(s) of Table 3.2 failed the >= "
-                     "55 deg head rest with the bed commanded: TOC chose a head rest at (or "
-                     "within the bed controller's deadband of) the task's 55 deg bound and the "
-                     "simulated Autobed stopped short of it (" + short[0]["posture"] + ").")
-    lines += ["", "What we think explains them:", "",
-              "- **Simulation, not the real robot.** Success is computed: every goal of the "
-              "task must have a collision-free IK solution (free about the tool axis, the "
-              "PR2's infinite-roll wrist) from the configuration the simulated base, torso "
-              "and bed actually reached, in the exact model of the shifted person "
-              "(run.py). The dissertation's experimenter moved the unpowered arm by hand "
-              "into 3 cm (15 cm for feeding) tubes; a hand-guided arm can use postures our "
-              "IK's collision margins refuse, and the reverse.",
-              "- **The models.** The person is a capsule model scaled from stature and mass "
-              "(the mannequin: 1.75 m, 48 kg), the bed and wall are boxes fitted to the "
-              "original's dimensions; the tasks' goals are the original's score files' "
-              "(feeding: 3 goals along the spoon's line instead of 1 tube).",
-              "- **The lookups and the online step.** The dissertation's TOC ran CMA-ES "
-              "with population 3000 and 10 iterations per sample, offline; ours run TOC's "
-              "quick search (population 24, <= 3000 evaluations) per sample, and at the "
-              "paper budget choose among TOC's candidates for success under the room's "
-              "error model (toc_robust). Online, the dissertation took the nearest "
-              "sample's configurations (1-NN); ours choose, among every configuration the "
-              "9 samples stored, the set (one or two) that reaches every goal for the "
-              "person as the system knows them (the body model of their stature and mass "
-              "at the estimated position, and that position moved 2.5 cm along and across: "
-              "lookups.LibrarySelector). The samples lie 15 cm apart and were optimized for "
-              "the mannequin's body; the randomized people are 1.70-1.80 m and 48-80 kg.",
-              "- **Without bed movement** our fixed-bed lookups reach arm hygiene and "
-              "bathing the legs from a flat, lowest bed at every shift (TOC's own reach 1.00 "
-              "on all their samples, table above), where the dissertation's robot left 1-3 "
-              "of arm hygiene's 6 goals unreached; with feeding failing by construction "
-              "(head rest 0 deg < 55 deg), our no-bed-movement count is then 6/9 against "
-              "3/9, and ties no-position-estimation's 6/9.",
-              "- **Head estimation.** Our simulated mat has no real mattress creep, blankets "
-              "or sensor drift. The image does vary what the body fit does not model "
-              "(limb angles, shifts, a head turn, where each person's skull rests: "
-              "pressure.skull_contact_offset and PoseVariation.head_contact_sigma); the "
-              "dissertation's centre-of-pressure estimator is within about 2 cm of its "
-              "real 5.00 cm on our people, and ours still far better: simulated images "
-              "agree with the model that fits them more than real ones would.",
-              "- **The home study's user is simulated.** The simulated user always does the "
-              "task when the arm is handed over, so Table 3.3's success here measures the "
-              "autonomous setup (the configurations reached let every goal be reached "
-              "without moving the base or the bed); its time is the setup's simulated time "
-              "plus the assumed time of the user's part.",
-              "- Nothing was tuned to match: the sizes, draws and lookups are fixed above "
-              "and the seed is given."]
-    if budget == "quick":
-        lines.append("- **The quick budget** cannot reproduce Table 3.1's ordering: its "
-                     "lookups hold one configuration for the person at the centre (see the "
-                     "top of this report).")
+                     f"{FEEDING_MIN_HEAD_REST_DEG:g} deg head rest with the bed commanded ("
+                     + short[0]["posture"] + ")"
+                     + (f"; TOC chose {len(at_bound)} of its {len(chosen)} head rests within "
+                        f"2 deg of the task's {FEEDING_MIN_HEAD_REST_DEG:g} deg bound, where "
+                        "the simulated Autobed may stop short of it" if at_bound else "")
+                     + ".")
+    lines += _report_explanations(tables, budget, size, seed)
     return lines + [""]
+
+
+def _report_explanations(tables: Mapping[str, list[dict[str, Any]]], budget: str,
+                         size: StudySize, seed: int) -> list[str]:
+    """What we think explains the differences: each explanation only where the outcome it
+    explains is in the tables, each number in it computed from them."""
+    from taskcentric.bedside import lookups as lk
+    from taskcentric.bedside.run import FEEDING_MIN_HEAD_REST_DEG
+    from taskcentric.toc.search import SearchSettings
+
+    lb = size.lookup_budget
+    t31 = {r["condition"]: r for r in tables["table_3_1"] if r["trials"]}
+    t32 = tables["table_3_2"]
+    lookups = tables.get("lookups", [])
+    bullets = []
+    mannequin_differs = any((r["successes"], r["trials"]) != DISSERTATION_3_1[c]
+                            for c, r in t31.items()) or any(
+        r["success"] != DISSERTATION_3_2[(r["task"], r["shift_cm"], r["condition"])][0]
+        for r in t32)
+    if mannequin_differs:
+        from taskcentric.models.human import load_person
+
+        feeding = next((r["goals_total"] for r in t32 if r["task"] == "feeding"), None)
+        body = load_person(MANNEQUIN).body
+        bullets += [
+            "**Simulation, not the real robot.** Success is computed: every goal of the task "
+            "must have a collision-free IK solution (free about the tool axis, the PR2's "
+            "infinite-roll wrist) from the configuration the simulated base, torso and bed "
+            "actually reached, in the exact model of the shifted person (run.py). The "
+            "dissertation's experimenter moved the unpowered arm by hand into 3 cm (15 cm for "
+            "feeding) tubes; a hand-guided arm can use postures our IK's collision margins "
+            "refuse, and the reverse.",
+            "**The models.** The person is a capsule model scaled from stature and mass (the "
+            f"mannequin: {body.stature:.2f} m, {body.mass:g} kg), the bed and wall are boxes "
+            "fitted to the original's dimensions; the tasks' goals are "
+            "the original's score files'"
+            + (f" (feeding: {feeding} goals along the spoon's line instead of 1 tube)."
+               if feeding not in (None, 1) else ".")]
+        samples = sorted({r["samples"] for r in lookups}) or [lk.SAMPLES[lb]]
+        n_samples = (f"{samples[0]}" if len(samples) == 1
+                     else f"{samples[0]}-{samples[-1]}")
+        search = SearchSettings.for_budget(lk.SEARCH[lb])
+        grid = round(math.sqrt(lk.SAMPLES[lb]))
+        text = ("**The lookups and the online step.** The dissertation's TOC ran CMA-ES with "
+                "population 3000 and 10 iterations per sample, offline; ours run TOC's "
+                f"`{lk.SEARCH[lb]}` search (population {search.popsize}, <= "
+                f"{search.max_evaluations} evaluations) per sample"
+                + (", and choose among TOC's candidates for success under the room's error "
+                   f"model ({lk.METHOD[lb]})" if lk.METHOD[lb] == "toc_robust" else "")
+                + ". Online, the dissertation took the nearest sample's configurations (1-NN); "
+                f"ours choose, among every configuration the {n_samples} "
+                f"sample{'' if n_samples == '1' else 's'} stored, the "
+                "set (one or two) that reaches every goal for the person as the system knows "
+                "them (the body model of their stature and mass at the estimated position, "
+                f"and that position moved {100 * lk.PERTURB_M:g} cm along and across: "
+                "lookups.LibrarySelector).")
+        if grid > 1 and grid * grid == lk.SAMPLES[lb] and samples == [lk.SAMPLES[lb]]:
+            text += (f" The samples lie {2 * LOOKUP_GRID_HALF_CM / (grid - 1):g} cm apart and "
+                     "were optimized for the mannequin's body")
+            text += (f"; the randomized people are {RANDOM_STATURE_M[0]:.2f}-"
+                     f"{RANDOM_STATURE_M[1]:.2f} m and {RANDOM_MASS_KG[0]:g}-"
+                     f"{RANDOM_MASS_KG[1]:g} kg." if any(r["trials"] for r in
+                                                        tables["randomized"]) else ".")
+        bullets.append(text)
+    bullets += _explain_no_bed_movement(t31, t32, lookups, FEEDING_MIN_HEAD_REST_DEG)
+    bullets += _explain_head(tables["head_estimation"])
+    home = tables["home"]
+    if home:
+        mean = float(np.mean([r["sim_seconds"] for r in home]))
+        split = _home_split(home)
+        bullets.append(
+            "**The home study's user is simulated.** The simulated user always does the task "
+            "when the arm is handed over, so Table 3.3's success here measures the autonomous "
+            "setup (the configurations reached let every goal be reached without moving the "
+            "base or the bed); of its mean trial of " + _mmss(mean)
+            + (", the split into setup and the user's part is not in this folder's home.csv."
+               if split is None else
+               f", {_mmss(split[0])} is the system's simulated setup and {_mmss(split[1])} "
+               "the user's part, an assumed time (bedside/user.py), not a measured one."))
+    bullets.append(_tuned_note(seed))
+    if budget == "quick":
+        bullets.append(f"**The quick budget**'s lookups hold "
+                       f"{_n(lk.SAMPLES[lb], 'configuration set')} for the person at the "
+                       "centre (see the top of this report), so "
+                       "its Table 3.1 is not a test of the dissertation's ordering.")
+    return ["", "What we think explains them:", ""] + [f"- {b}" for b in bullets]
+
+
+def _explain_no_bed_movement(t31: Mapping[str, Mapping[str, Any]],
+                             t32: Sequence[Mapping[str, Any]],
+                             lookups: Sequence[Mapping[str, Any]],
+                             min_head_rest: float) -> list[str]:
+    """Why no bed movement beats the dissertation's count: only when it does, and when the
+    fixed-bed lookups of the tasks it won reach every goal on every sample."""
+    nbm, npe = t31.get("no_bed_movement"), t31.get("no_position_estimation")
+    dk, dn = DISSERTATION_3_1["no_bed_movement"]
+    if nbm is None or not nbm["successes"] / nbm["trials"] > dk / dn:
+        return []
+    rows = [r for r in t32 if r["condition"] == "no_bed_movement"]
+    tasks = list(dict.fromkeys(r["task"] for r in rows))
+    won = [t for t in tasks if all(r["success"] for r in rows if r["task"] == t)]
+    fixed = {r["task"]: r for r in lookups if r["condition"] == "no_bed_movement"}
+    if not won or any(t not in fixed or fixed[t]["reach_min"] < 1.0 - 1e-6 for t in won):
+        return []
+    names = " and ".join(TASK_TITLES[t].split(" (")[0].lower() for t in won)
+    n_won = sum(1 for r in rows if r["task"] in won)
+    samples = sorted({fixed[t]["samples"] for t in won})
+    reach = (f"{min(fixed[t]['reach_min'] for t in won):.2f} on every one of the "
+             + "/".join(str(n) for n in samples) + " samples" + (" of each" if len(won) > 1
+                                                                  else ""))
+    diss = []
+    for t in won:
+        shifts = sorted({r["shift_cm"] for r in rows if r["task"] == t})
+        d = [DISSERTATION_3_2[(t, s, "no_bed_movement")] for s in shifts]
+        missed = [n - k for ok, k, n in d if not ok and k is not None]
+        if missed:
+            lo, hi = min(missed), max(missed)
+            at = (f"all {len(shifts)}" if len(missed) == len(shifts)
+                  else f"{len(missed)} of those {len(shifts)}")
+            diss.append(f"the dissertation's robot left {lo if lo == hi else f'{lo}-{hi}'} of "
+                        f"{TASK_TITLES[t].split(' (')[0].lower()}'s {d[0][2]} goals unreached "
+                        f"at {at} shifts")
+    text = (f"**Without bed movement** our fixed-bed lookups reach {names} from a flat, lowest "
+            f"bed (TOC's own reach {reach}, table above), and all {n_won} of their "
+            "no-bed-movement runs succeed" + (f", where {'; '.join(diss)}" if diss else ""))
+    feed = [r for r in rows if r["task"] == "feeding"]
+    if feed and not any(r["success"] for r in feed):
+        text += (f"; feeding, which needs the head rest at >= {min_head_rest:g} deg that the "
+                 f"flat bed never gives, fails in all {len(feed)} of its runs")
+    k, n = nbm["successes"], nbm["trials"]
+    text += f". Our no-bed-movement count is then {k}/{n} against the dissertation's {dk}/{dn}"
+    if npe is not None and npe["trials"] == n:
+        pk = npe["successes"]
+        rel = "ties" if k == pk else ("exceeds" if k > pk else "is below")
+        text += f", and {rel} no-position-estimation's {pk}/{n}"
+    return [text + "."]
+
+
+def _explain_head(rows: Sequence[Mapping[str, Any]]) -> list[str]:
+    """The head estimation's explanation, with the CoP's distance from the dissertation's
+    real error computed; each reason only where the figures it explains are there."""
+    pooled = {r["estimator"]: r for r in rows if r["person"] == "all"}
+    cop, fit = pooled.get("cop"), pooled.get("body_fit")
+    if cop is None:
+        return []
+    m, _ = DISSERTATION_HEAD_Y_CM
+    n_people = len({r["person"] for r in rows if r["person"] != "all"})
+    c = float(cop["error_y_mean_cm"])
+    gap = c - m
+    text = (f"**Head estimation.** The dissertation's centre-of-pressure estimator errs by "
+            f"{c:.2f} cm across the bed on our {n_people} simulated people, {abs(gap):.2f} cm "
+            f"{'below' if gap < 0 else 'above'} its {m:.2f} cm on "
+            f"{DISSERTATION_HEAD_PEOPLE} real people")
+    if gap < 0:
+        text += ("; our simulated mat has no real mattress creep, blankets or sensor drift, "
+                 "which would add to a real mat's error")
+    if fit is not None:
+        b = float(fit["error_y_mean_cm"])
+        if 0 < b < c:
+            text += (f". Ours (body fit) errs by {b:.2f} cm, {c / b:.1f} times less: the image "
+                     "does vary what the body fit does not model (limb angles, shifts, a head "
+                     "turn, where each person's skull rests: pressure.skull_contact_offset and "
+                     "PoseVariation.head_contact_sigma), yet simulated images agree with the "
+                     "model that fits them more than real ones would")
+        else:
+            text += f". Ours (body fit) errs by {b:.2f} cm, no less than the centre of pressure"
+    return [text + "."]
+
+
+def _tuned_note(seed: int) -> str:
+    """What was tuned, on which seed, and what this run is (protocol and history)."""
+    p = study_protocol(STUDY)
+    changes = [h for h in HISTORY if h.kind == "change"]
+    commits = ", ".join(dict.fromkeys(h.commit for h in changes))
+    dev = ", ".join(str(s) for s in p.development_seeds)
+    role = study_role(STUDY, seed)
+    text = (f"**Tuned on seed {dev}.** {len(changes)} design changes ({commits}) were made "
+            f"after reading the failing runs of seed {dev} and re-run on it (How this figure "
+            "was reached, above); the sizes, draws and lookups are fixed above and the seed "
+            "is given. ")
+    if role == "development":
+        seeds = ", ".join(str(c.seed) for c in p.confirmations)
+        frozen = ", ".join(dict.fromkeys(c.frozen_at for c in p.confirmations))
+        text += (f"This run is seed {seed}'s, a development run: its cases are the ones the "
+                 "method was changed on, so its figures are not a test of it"
+                 + (f"; the confirmation runs (seeds {seeds}, method frozen at {frozen}) are "
+                    "the test." if seeds else "; no confirmation run is registered."))
+    elif role == "confirmation":
+        c = next(c for c in p.confirmations if c.seed == seed)
+        text += (f"This run is seed {seed}'s, a confirmation run with the method frozen at "
+                 f"{c.frozen_at}, after those changes: none was made after reading it.")
+    else:
+        text += (f"This run's seed {seed} is registered neither as development nor as "
+                 "confirmation (docs/PROTOCOL.md).")
+    return text
 
 
 def study_summary(res: StudyResult) -> str:
@@ -1356,7 +2295,10 @@ def study_summary(res: StudyResult) -> str:
                          f"{100 * r['ci_high']:.1f}]")
     home = res.tables["home"]
     if home:
-        lines.append(f"home {sum(r['success'] for r in home)}/{len(home)} (dissertation 15/15)")
+        dk = sum(DISSERTATION_3_3[t][0] for t in dict.fromkeys(r["task"] for r in home))
+        dn = sum(DISSERTATION_3_3[t][1] for t in dict.fromkeys(r["task"] for r in home))
+        lines.append(f"home {sum(r['success'] for r in home)}/{len(home)} (dissertation "
+                     f"{dk}/{dn})")
     faults = res.tables["faults"]
     if faults:
         lines.append(f"faults: {len(faults)} runs, "
@@ -1374,7 +2316,9 @@ def environment_note() -> str:
 
 
 __all__ = ["BUDGETS", "CONDITIONS", "DISSERTATION_3_1", "DISSERTATION_3_2", "DISSERTATION_3_3",
-           "FAULT_COLUMNS", "HEAD_COLUMNS", "HOME_COLUMNS", "RANDOMIZED_COLUMNS",
-           "StudyResult", "StudySize", "TABLE_3_1_COLUMNS", "TABLE_3_2_COLUMNS",
-           "figure_data_3_1", "figure_data_randomized", "randomized_draw", "run_study",
-           "study_jobs", "study_problem", "study_tables"]
+           "FAULT_COLUMNS", "HEAD_COLUMNS", "HISTORY", "HOME_COLUMNS", "RANDOMIZED_COLUMNS",
+           "DesignChange", "HeadlineFigures", "Rerendered", "RunFacts", "StudyResult",
+           "StudySize", "TABLE_3_1_COLUMNS", "TABLE_3_2_COLUMNS", "figure_data_3_1",
+           "figure_data_randomized", "headline_figures", "meta_from_report",
+           "randomized_draw", "read_tables", "report_text", "rerender", "run_facts",
+           "run_study", "study_jobs", "study_problem", "study_tables", "write_outputs"]

@@ -2,9 +2,10 @@
 
 The original (dissertation §4.3.5, original_system.md §9) labelled arm poses by
 cloth simulation and answered "can the policy dress this pose?" with a
-radius-neighbour rule: a pose is feasible when labelled poses lie within 7.5 deg
-of it (in the four arm angles) and all of them are successes. Its labels were
-never released; this module makes them again, with a designed set of poses
+radius-neighbour rule: a pose is rejected when a labelled pose within 7.5 deg of it
+(in the four arm angles) is not a success, and is feasible otherwise, also when no
+labelled pose lies that close (:class:`RadiusRule`). Its labels were never released;
+this module makes them again, with a designed set of poses
 (:mod:`taskcentric.dressing.feasibility_store`) instead of a dense grid.
 
 The unit (:func:`simulate_pose`): one whole-arm pull of the policy
@@ -36,7 +37,7 @@ import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -327,20 +328,37 @@ def sobol_domain(n: int, seed: int, participant: str = PARTICIPANT) -> NDArray[n
 
 
 # ---------------------------------------------------------------------- classifiers
-class RadiusRule:
-    """The original's rule: feasible iff at least one labelled pose lies within
-    ``radius_deg`` (Euclidean in the four angles [deg]) and all of them are good.
+class NeighbourCounts(NamedTuple):
+    """Labelled poses within the radius of each query pose, (n,) each."""
 
-    A pose with no labelled neighbour is infeasible (conservative: the policy was never
-    seen to work there); :attr:`no_neighbour_fraction_` of the last predict counts them.
-    ``predict_proba``'s column 1 is the share of good neighbours (0 with none).
+    good: NDArray[np.int64]
+    all: NDArray[np.int64]
+
+
+NO_NEIGHBOUR_READINGS: tuple[str, ...] = ("feasible", "infeasible")
+
+
+class RadiusRule:
+    """The 7.5 deg radius-neighbour rule over the four angles (Euclidean [deg]).
+
+    ``no_neighbour="feasible"`` (the default) is the original's rule as it ran
+    (original_system.md §9: a pose is rejected if any labelled neighbour within
+    ``radius_deg`` is not good): a pose is infeasible only when a labelled neighbour
+    within the radius is bad, so a pose with none is feasible.
+    ``no_neighbour="infeasible"`` is a stricter reading of ours, not the original's:
+    feasible only with at least one labelled neighbour, all of them good.
+    :attr:`no_neighbour_fraction_` of the last predict counts the poses with none.
+    ``predict_proba``'s column 1 is the share of good neighbours; with none, 1 under the
+    original's reading and 0 under ours.
     """
 
-    def __init__(self, radius_deg: float = RADIUS_DEG) -> None:
+    def __init__(self, radius_deg: float = RADIUS_DEG,
+                 no_neighbour: Literal["feasible", "infeasible"] = "feasible") -> None:
         self.radius_deg = radius_deg
+        self.no_neighbour = no_neighbour
 
     def get_params(self, deep: bool = True) -> dict:
-        return {"radius_deg": self.radius_deg}
+        return {"radius_deg": self.radius_deg, "no_neighbour": self.no_neighbour}
 
     def set_params(self, **kw: Any) -> RadiusRule:
         for k, v in kw.items():
@@ -350,31 +368,40 @@ class RadiusRule:
     def fit(self, X: NDArray, y: NDArray) -> RadiusRule:
         from sklearn.neighbors import NearestNeighbors
 
+        if self.no_neighbour not in NO_NEIGHBOUR_READINGS:
+            from taskcentric.errors import InvalidInputError
+
+            raise InvalidInputError("no_neighbour", self.no_neighbour,
+                                    choices=NO_NEIGHBOUR_READINGS)
         self.X_ = np.asarray(X, float)
         self.y_ = np.asarray(y).astype(bool)
         self.nn_ = NearestNeighbors(radius=self.radius_deg).fit(self.X_)
         self.classes_ = np.array([False, True])
         return self
 
-    def _counts(self, X: NDArray) -> tuple[NDArray, NDArray]:
+    def neighbour_counts(self, X: NDArray) -> NeighbourCounts:
+        """The good and all labelled poses within ``radius_deg`` of each pose of ``X``."""
         X = np.asarray(X, float)
-        n_good = np.zeros(len(X))
-        n_all = np.zeros(len(X))
+        n_good = np.zeros(len(X), np.int64)
+        n_all = np.zeros(len(X), np.int64)
         for i in range(0, len(X), 5000):
             ind = self.nn_.radius_neighbors(X[i:i + 5000], return_distance=False)
             n_all[i:i + 5000] = [len(k) for k in ind]
             n_good[i:i + 5000] = [self.y_[k].sum() for k in ind]
-        return n_good, n_all
+        return NeighbourCounts(n_good, n_all)
 
     def predict_proba(self, X: NDArray) -> NDArray[np.float64]:
-        g, a = self._counts(X)
+        g, a = self.neighbour_counts(X)
         self.no_neighbour_fraction_ = float((a == 0).mean()) if len(a) else 0.0
-        p = np.where(a > 0, g / np.maximum(a, 1), 0.0)
+        empty = 1.0 if self.no_neighbour == "feasible" else 0.0
+        p = np.where(a > 0, g / np.maximum(a, 1), empty)
         return np.column_stack([1 - p, p])
 
     def predict(self, X: NDArray) -> NDArray[np.bool_]:
-        g, a = self._counts(X)
+        g, a = self.neighbour_counts(X)
         self.no_neighbour_fraction_ = float((a == 0).mean()) if len(a) else 0.0
+        if self.no_neighbour == "feasible":
+            return g == a  # no bad neighbour (none at all included)
         return (a > 0) & (g == a)
 
     def score(self, X: NDArray, y: NDArray) -> float:
@@ -552,15 +579,22 @@ def from_weights(d: Mapping, seed: int = 0) -> LearnedClassifier:
     return c
 
 
+RULES: tuple[str, ...] = ("learned", "radius", "radius_strict")
+"""The feasibility rules: the learned classifier; the 7.5 deg radius rule as the original
+ran it (no labelled neighbour: feasible); our stricter reading (no neighbour: infeasible)."""
+
+
 def make_rule(rule: str, model: str = "auto", seed: int = 0):
-    """A fresh classifier for ``rule`` ("learned" or "radius")."""
+    """A fresh classifier for ``rule`` (one of :data:`RULES`)."""
     if rule == "radius":
         return RadiusRule()
+    if rule == "radius_strict":
+        return RadiusRule(no_neighbour="infeasible")
     if rule == "learned":
         return LearnedClassifier(model=model, seed=seed)
     from taskcentric.errors import UnknownNameError
 
-    raise UnknownNameError("feasibility rule", rule, ("learned", "radius"))
+    raise UnknownNameError("feasibility rule", rule, RULES)
 
 
 def cv_accuracy(rule: str, q: NDArray, y: NDArray, model: str, folds: int = 5,
@@ -663,11 +697,23 @@ class FeasibilityModel:
                 "weights": self.meta.get("weights", {}) if self.rule == "learned" else {}})
         return self._digest
 
+    def _campaign_figures(self) -> Mapping:
+        """The campaign's figures of this rule (the JSON beside the CSV), ``{}`` when it
+        measured none: a campaign file's ``radius`` figures are of the reading its
+        ``domain.radius_rule_no_neighbour`` names (files before issue 22: ``infeasible``)."""
+        rules = self.meta.get("rules", {})
+        if self.rule == "learned":
+            return rules.get("learned", {})
+        measured = self.meta.get("domain", {}).get("radius_rule_no_neighbour", "infeasible")
+        want = "infeasible" if self.rule == "radius_strict" else "feasible"
+        return rules.get("radius", {}) if measured == want else {}
+
     def summary(self) -> dict:
-        """Simulations, the rule, the classifiers and the measured accuracy."""
+        """Simulations, the rule, the classifiers and the campaign's held-out accuracy."""
         names = {h: (getattr(c, "model_", "radius_7.5deg") if self.rule == "learned"
-                     else f"radius_{RADIUS_DEG:g}deg") for h, c in self.heads.items()}
-        acc = (self.meta.get("rules", {}).get(self.rule, {}))
+                     else f"radius_{RADIUS_DEG:g}deg" + ("_strict" if self.rule == "radius_strict"
+                                                         else "")) for h, c in self.heads.items()}
+        acc = self._campaign_figures()
         return {"rule": self.rule, "participant": self.participant, "side": SIDE,
                 "simulations": self.meta.get("simulations"),
                 "training_poses": int(len(self.train.q)),
@@ -755,14 +801,15 @@ def shipped_path() -> Path:
 
 
 def load_feasibility(path: str | Path | None = None,
-                     rule: Literal["learned", "radius"] = "learned") -> FeasibilityModel:
+                     rule: Literal["learned", "radius", "radius_strict"] = "learned"
+                     ) -> FeasibilityModel:
     """The feasibility model refitted from a label CSV (``None``: the shipped data of
     ``male_50th``), on its ``train`` rows, with the classifier the campaign chose
     (read from the JSON beside the CSV; cross-validation otherwise)."""
     from taskcentric.errors import ModelFileError, UnknownNameError
 
-    if rule not in ("learned", "radius"):
-        raise UnknownNameError("feasibility rule", str(rule), ("learned", "radius"))
+    if rule not in RULES:
+        raise UnknownNameError("feasibility rule", str(rule), RULES)
     p = Path(path) if path is not None else shipped_path()
     if not p.is_file():
         raise ModelFileError(str(p), "no such feasibility label file")

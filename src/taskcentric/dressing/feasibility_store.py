@@ -511,6 +511,7 @@ def campaign_report(store: Store, result: Mapping, budget: Budget, seed: int = 0
         RADIUS_DEG,
         SIDE,
         UNIT_VERSION,
+        make_rule,
     )
 
     ph = result["phases"]
@@ -554,7 +555,8 @@ def campaign_report(store: Store, result: Mapping, budget: Budget, seed: int = 0
         "domain": {"forearm_elevation_limit_deg": FOREARM_ELEVATION_LIMIT_DEG,
                    "self_collision": "excluded, never simulated",
                    "radius_rule_deg": RADIUS_DEG,
-                   "radius_rule_no_neighbour": "infeasible"},
+                   # the reading rules["radius"] was measured with (the original's)
+                   "radius_rule_no_neighbour": make_rule("radius").no_neighbour},
         "design": {"budget": budget.name, "initial_sobol": budget.initial,
                    "test_uniform": budget.test, "test2_uniform": budget.test2,
                    "rounds_planned": budget.rounds,

@@ -90,8 +90,6 @@ TRIAL_COLUMNS = ("participant", "perturbation", "trial", "success", "arm_fractio
                  "friction", "stretch_scale", "bending_stiffness_nm", "gown_scale",
                  "arm_motion_deg", "arm_deltas_cm", "wall_seconds")
 SUMMARY_COLUMNS = ("participant", "perturbation", "trials", "success_rate", "arm_fraction_mean")
-TARGET_SUCCESS = 0.90
-TARGET_ARM_FRACTION = 0.90
 _ARM_FIELDS = ("upper_arm_length", "forearm_length", "hand_length", "upper_arm_radius_shoulder",
                "upper_arm_radius_elbow", "forearm_radius_elbow", "forearm_radius_wrist",
                "fist_radius")
@@ -295,7 +293,10 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
     todo = [j for j in jobs(plans, seed, trials_each, trials_all) if _key(j) not in done]
     order = [_key(j) for j in jobs(plans, seed, trials_each, trials_all)]
     total, t0 = len(order), time.perf_counter()
+    torn = log.is_file() and log.stat().st_size > 0 and not log.read_bytes().endswith(b"\n")
     with log.open("a", encoding="utf-8") as f:
+        if torn:  # a kill mid-line: the next row starts on a line of its own
+            f.write("\n")
         def keep(row: dict[str, Any]) -> None:
             done[_key(row)] = row
             f.write(json.dumps(row) + "\n")

@@ -13,6 +13,11 @@ processes or on a Dask cluster, like the offline sweep. The store is bound to
 :func:`study_problem` (the rooms', tasks', person's and robot's content, the
 methods, budget, trials, seed and version): a study folder resumed with other
 settings, or after a room or task changed, is refused saying what differs.
+
+:func:`render_report` writes a finished folder's report again from its store
+alone (no job, no capability map, no robustness map recomputed):
+``taskcentric reproduce chapter2 --report-only --out FOLDER``. The
+report's text is :mod:`taskcentric.evaluation.study_report`'s.
 """
 
 from __future__ import annotations
@@ -31,8 +36,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from taskcentric import __version__
-from taskcentric.errors import InvalidInputError
+from taskcentric.errors import InvalidInputError, ModelFileError, TaskcentricError
 from taskcentric.evaluation.methods import METHODS
+from taskcentric.evaluation.study_report import report_markdown, wilson_interval
 from taskcentric.fileio import atomic_output, atomic_write_text
 
 BED_TASKS = ("shaving", "feeding", "wiping_mouth", "cleaning_arms", "cleaning_legs",
@@ -41,11 +47,6 @@ BED_TASKS = ("shaving", "feeding", "wiping_mouth", "cleaning_arms", "cleaning_le
 WHEELCHAIR_TASKS = tuple(t for t in BED_TASKS if t != "cleaning_legs")  # none in the original
 CSV_COLUMNS = ("env", "task", "method", "n_configs", "success_rate", "accuracy_mean",
                "accuracy_std", "p_value_vs_toc", "seconds")
-# pooled Monte Carlo success in the dissertation (2.4.2)
-DISSERTATION_POOLED = {"toc": 0.906, "ik": 0.504, "capability_map": 0.435,
-                       "capability_map_collision": 0.589}
-# per-task success the dissertation's text states (the rest is only in its Fig. 2.8/2.9)
-DISSERTATION_STATED = {("bed", "shaving", "toc"): 1.0, ("bed", "cleaning_arms", "toc"): 1.0}
 # resolution [m] and orientations of the capability map per budget (original: 3 cm)
 CMAP_SETTINGS = {"paper": (0.05, 64), "quick": (0.15, 16)}
 
@@ -301,6 +302,11 @@ def _correlation_figure(out: Path, store, budget: str, seed: int, person: str) -
 
 
 ROBUSTNESS_TASKS = ("shaving", "cleaning_arms")  # Fig. 2.10-2.12
+ROBUSTNESS_GRID = (0.35, 0.05)  # the maps' person offsets: half range, step [m]
+
+
+def robustness_figure_name(env: str, task: str, method: str) -> str:
+    return f"robustness_{env}_{task}{'' if method == 'toc' else '_robust'}.png"
 
 
 def _robustness_figures(out: Path, rows: list[dict[str, Any]], person: str) -> dict[str, str]:
@@ -316,9 +322,9 @@ def _robustness_figures(out: Path, rows: list[dict[str, Any]], person: str) -> d
             continue
         scene = Scene(r["env"], person, variant="exact")
         configs = [config_from_json(c) for c in r["configs"]]
-        rmap = robustness_map(scene, load_task(r["task"]), configs)
-        suffix = "" if r["method"] == "toc" else "_robust"
-        name = f"robustness_{r['env']}_{r['task']}{suffix}.png"
+        half, step = ROBUSTNESS_GRID
+        rmap = robustness_map(scene, load_task(r["task"]), configs, half_range=half, step=step)
+        name = robustness_figure_name(r["env"], r["task"], r["method"])
         robustness_map_png(rmap, out / name, title=f"{r['method']}, {r['task']} in {r['env']}: "
                            f"full reach over {rmap.full_reach_area():.3f} m^2")
         figs[f"{r['env']}|{r['task']}|{r['method']}"] = name
@@ -365,7 +371,10 @@ def _statistics(rows: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
 
 def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[str, float]], *,
                   budget: str, trials: int, seed: int, maps: dict[str, str] | None = None,
-                  extras: dict[str, Any] | None = None) -> None:
+                  extras: dict[str, Any] | None = None, keep_figures: bool = False,
+                  store_note: str | None = None) -> None:
+    """results.csv, pooled.json, the bar charts (those already there kept with
+    ``keep_figures``) and report.md, in that order."""
     order = {m: i for i, m in enumerate(METHODS)}
     rows = sorted(rows, key=lambda r: (r["env"], r["task"], order[r["method"]]))
     # every file whole or not at all; report.md, which links the others, comes last
@@ -376,142 +385,99 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], pooled: dict[str, dict[
         w.writerow({k: r.get(k) for k in CSV_COLUMNS})
     atomic_write_text(out / "results.csv", buf.getvalue())
     atomic_write_text(out / "pooled.json", json.dumps(pooled, indent=2))
-    figs = _bar_charts(out, rows)
-    has_robust = "toc_robust" in pooled
-
-    def pct(v: float | None) -> str:
-        return "-" if v is None else f"{100 * v:.1f} %"
-
-    def pval(v: float | None) -> str:
-        return "-" if v is None else f"{v:.2g}"
-
-    lines = [f"# Chapter 2 study: TOC against the baselines ({budget} budget)", "",
-             f"taskcentric {__version__}; {trials} Monte Carlo trials per (room, task, method), "
-             f"seed {seed}; error model of dissertation 2.4.2 (person x 2.5 cm, y 5 cm, "
-             "wheelchair yaw 5 deg; robot base x, y 1 cm, yaw 5 deg); exact test models. "
-             "p: Wilcoxon rank-sum test of per-trial success. *Original code's error model*: "
-             "the same configurations and trial seeds with the error the original's Monte "
-             "Carlo code drew (no base error, wheelchair yaw 2.5 deg; original_system.md §7).",
-             "", "## Pooled", "",
-             "| method | pairs | success | dissertation | success, original code's error model "
-             "| accuracy | p vs TOC" + (" | p vs TOC robust" if has_robust else "")
-             + " | mean seconds |",
-             "|---|---|---|---|---|---|---|" + ("---|" if has_robust else "") + "---|"]
-    for m in sorted(pooled, key=lambda m: order[m]):
-        p = pooled[m]
-        diss = DISSERTATION_POOLED.get(m)
-        lines.append(
-            f"| {m} | {p['pairs']} | {pct(p['success_rate'])} | {pct(diss)} | "
-            f"{pct(p.get('success_original_code'))} | {pct(p['accuracy_mean'])} | "
-            f"{pval(p.get('p_value_vs_toc'))}"
-            + (f" | {pval(p.get('p_value_vs_toc_robust'))}" if has_robust else "")
-            + f" | {p['seconds_mean']:.1f} |")
-    lines += ["", "The dissertation pools 17 pairs (9 bed tasks, 8 wheelchair tasks). Its "
-              "times per task (OpenRAVE, 2017 hardware): IK solver 6 min, capability map with "
-              "collision 34 min, TOC 70 min; ours are in the seconds column, per method and "
-              "per pair below.", ""]
-    for env in sorted({r["env"] for r in rows}):
-        lines += [f"## {env}", "",
-                  "| task | method | configs | success | success, original code's error model "
-                  "| accuracy (sd) | p vs TOC | seconds |",
-                  "|---|---|---|---|---|---|---|---|"]
-        for r in (r for r in rows if r["env"] == env):
-            orig = r.get("success_original_code")
-            lines.append(f"| {r['task']} | {r['method']} | {r['n_configs']} | "
-                         f"{pct(r['success_rate'])} | "
-                         f"{pct(float(np.mean(orig)) if orig else None)} | "
-                         f"{100 * r['accuracy_mean']:.1f} % ({100 * r['accuracy_std']:.1f}) | "
-                         f"{pval(r.get('p_value_vs_toc'))} | {r['seconds']:.1f} |")
-        if env in figs:
-            lines += ["", f"![{env}]({figs[env]})", "",
-                      f"Success per task and method in the {env}; the bars are 95 % Wilson "
-                      f"score intervals of each rate over its {trials} trials."]
-        lines.append("")
-    lines += _differences(rows, pooled)
-    extras = extras or {}
-    if extras.get("correlation"):
-        c = extras["correlation"]
-        lines += ["## TOC score vs accuracy (Fig. 2.13)", "",
-                  f"{len(c['scores'])} configurations reaching every goal of wiping the mouth "
-                  f"in the bed (found among {c['sampled']} uniform samples), TOC score vs "
-                  f"Monte Carlo accuracy: Pearson r = {c['pearson']:.2f}, Spearman = "
-                  f"{c['spearman']:.2f}.", "", f"![correlation]({c['figure']})", ""]
-    if extras.get("wall") and extras["wall"][0] is not None:
-        w, nw = extras["wall"]
-        lines += ["## Shaving with and without the wall (Fig. 2.14)", "",
-                  "| room | configs | score | MC success | MC accuracy | seconds |",
-                  "|---|---|---|---|---|---|"]
-        for name, r in (("bed (wall behind)", w), ("bed_no_wall", nw)):
-            lines.append(f"| {name} | {r['n_configs']} | {r['score']:.4f} | "
-                         f"{100 * r['success_rate']:.1f} % | {100 * r['accuracy_mean']:.1f} % | "
-                         f"{r['seconds']:.1f} |")
-        lines.append("")
-    if maps:
-        lines += ["## Robustness maps (Fig. 2.10-2.12)", "",
-                  "Goals reached by TOC's configurations as the person's position moves "
-                  "(+-0.35 m, 5 cm grid, exact models, no robot error).", ""]
-        lines += [f"![{k}]({v})" for k, v in sorted(maps.items())] + [""]
-    atomic_write_text(out / "report.md", "\n".join(lines))
+    figs = _bar_charts(out, rows, keep=keep_figures)
+    text = report_markdown(rows, pooled, out=out, budget=budget, trials=trials, seed=seed,
+                           figs=figs, maps=maps, extras=extras,
+                           robustness_grid=ROBUSTNESS_GRID, store_note=store_note)
+    atomic_write_text(out / "report.md", text)
 
 
-def _differences(rows: list[dict[str, Any]], pooled: dict[str, dict[str, Any]]) -> list[str]:
-    """The report's section on where and by how much we differ from the dissertation."""
-    lines = ["## Differences from the dissertation", ""]
-    for m, diss in DISSERTATION_POOLED.items():
-        if m in pooled:
-            p = pooled[m]
-            orig = p.get("success_original_code")
-            lines.append(
-                f"- {m}: {100 * p['success_rate']:.1f} % against {100 * diss:.1f} % "
-                f"({100 * (p['success_rate'] - diss):+.1f} points)"
-                + ("" if orig is None else
-                   f"; under the original code's error model {100 * orig:.1f} % "
-                   f"({100 * (orig - diss):+.1f} points)") + ".")
-    for (env, task, m), diss in DISSERTATION_STATED.items():
-        r = next((r for r in rows if (r["env"], r["task"], r["method"]) == (env, task, m)), None)
-        if r is not None:
-            orig = r.get("success_original_code")
-            lines.append(f"- {task} in the {env} ({m}): the text states {100 * diss:.0f} %; "
-                         f"ours {100 * r['success_rate']:.1f} %"
-                         + ("" if not orig else
-                            f" ({100 * float(np.mean(orig)):.1f} % without base error)") + ".")
-    worst = sorted((r for r in rows if r["method"] == "toc"), key=lambda r: r["success_rate"])[:4]
-    if worst:
-        lines.append("- TOC's weakest pairs here: " + ", ".join(
-            f"{r['task']} in the {r['env']} {100 * r['success_rate']:.1f} %" for r in worst) + ".")
-    lines += ["", "Why we think they differ (see docs/chapter2_paper/README.md for the "
-              "measurements behind each point):", "",
-              "- The error model. The dissertation's text adds robot base error (1 cm, 5 deg); "
-              "the original's Monte Carlo code drew it and then set it to 0 and used a 2.5 deg "
-              "wheelchair yaw. A 5 deg heading error moves a goal 0.8 m from the base by 7 cm, "
-              "the column above measures how much of the gap that explains.",
-              "- The models. Our person is a capsule model built from anthropometric tables, "
-              "not the original's meshes; its cross-sections are calibrated so that every "
-              "goal lies at the original's distance from the skin (within 0.2 cm, "
-              "docs/person_calibration.md), but the margins (3 cm furniture, person "
-              "cross-sections +30 %) act on different shapes, and the bed, wall and "
-              "wheelchair are boxes fitted to the original's dimensions.",
-              "- The search. TOC's objective has many optima within 1e-4 of each other whose "
-              "success under error differs widely; which one CMA-ES ends in depends on the "
-              "seed, so a single run per task (the protocol) gives a noisy per-task figure.",
-              ""]
-    return lines
+def render_report(out: str | Path) -> StudyResult:
+    """Write ``out``'s results.csv, pooled.json and report.md again from its study.sqlite
+    alone: no job, no capability map, no robustness map or correlation recomputed (the
+    figures already in ``out`` are kept; a missing bar chart or correlation figure is drawn
+    from the stored rows). A store that records its problem must match today's rooms, tasks
+    and person; one written before stores recorded it is read as it is, and the report
+    says so."""
+    from taskcentric.digest import ProblemMismatchError, differences
+    from taskcentric.toc.store import ResultStore
+
+    out = Path(out)
+    if not (out / "study.sqlite").is_file():
+        raise ModelFileError(str(out / "study.sqlite"), "no such file: not a Chapter 2 study "
+                             "folder (a study writes it: taskcentric reproduce chapter2 --out)")
+    store = ResultStore(out / "study.sqlite", legacy_ok=True)  # read-only
+    try:
+        meta = store.meta
+        if store.problem is not None:
+            comps, labels = store.problem.components, store.problem.labels
+            budget, seed, trials = comps["budget"], int(comps["seed"]), int(comps["trials"])
+            methods = comps["methods"].split(",")
+            problem = study_problem(labels["envs"].split(","),
+                                    labels["tasks"].split(",") if labels["tasks"] else None,
+                                    methods, budget=budget, trials=trials, seed=seed,
+                                    person=labels["person"], robot=labels["robot"])
+            if problem.digest != store.problem.digest:
+                raise ProblemMismatchError(
+                    str(store.path), differences(store.problem, problem), "this study's store",
+                    "its rows were computed for other inputs than today's; re-run the study "
+                    "into another --out folder")
+            note = None
+        else:
+            budget, seed = meta.get("budget", "paper"), int(meta.get("seed", 0))
+            counts = {k.rsplit("|", 1)[1] for k in store.keys()
+                      if k.count("|") == 3 and not k.startswith("correlation|")}
+            if len(counts) != 1:
+                raise TaskcentricError(f"{store.path}: rows of {len(counts)} trial counts "
+                                       f"({', '.join(sorted(counts)) or 'none'}); expected one")
+            trials = int(counts.pop())
+            methods = list(METHODS)
+            note = (f"Rows read from a store written before stores recorded what their rows "
+                    f"were computed for (created {meta.get('created', '?')}, taskcentric "
+                    f"{meta.get('version', '?')}): the rooms, tasks and person they were "
+                    "computed with are not checked against today's.")
+        keys = [k for k in store.keys() if k.endswith(f"|{trials}") and k.count("|") == 3]
+        pairs = {(k.split("|")[0], k.split("|")[1]) for k in keys
+                 if k.split("|")[2] in methods and not k.startswith("bed_no_wall|")}
+        rows = study_rows(store, trials, methods, pairs)
+        if not rows:
+            raise TaskcentricError(f"{store.path}: no study rows of {trials} trials to report")
+        pooled = _statistics(rows)
+        maps = {f"{r['env']}|{r['task']}|{r['method']}": name for r in rows
+                if r["method"] in ("toc", "toc_robust") and r["task"] in ROBUSTNESS_TASKS
+                and (out / (name := robustness_figure_name(r["env"], r["task"],
+                                                           r["method"]))).is_file()}
+        extras: dict[str, Any] = {}
+        wall = store.get(f"bed_no_wall|shaving|toc|{trials}")
+        toc_shaving = next((r for r in rows if (r["env"], r["task"], r["method"])
+                            == ("bed", "shaving", "toc")), None)
+        if wall is not None and toc_shaving is not None:
+            extras["wall"] = (toc_shaving, wall.result)
+        corr = next((s.result for k, s in store.items() if k.startswith("correlation|")), None)
+        if corr is not None:
+            extras["correlation"] = _stored_correlation(out, corr)
+        write_outputs(out, rows, pooled, budget=budget, trials=trials, seed=seed, maps=maps,
+                      extras=extras, keep_figures=True, store_note=note)
+        return StudyResult(rows, pooled, out)
+    finally:
+        store.close()
 
 
-def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
-    """The 95 % Wilson score interval of a proportion (``(nan, nan)`` for no trials):
-    unlike mean +- sd of 0/1 outcomes it stays inside [0, 1] and is not empty at 0 or 1."""
-    if trials <= 0:
-        return float("nan"), float("nan")
-    p = successes / trials
-    d = 1 + z * z / trials
-    c = (p + z * z / (2 * trials)) / d
-    h = z * np.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / d
-    return float(max(0.0, c - h)), float(min(1.0, c + h))
+def _stored_correlation(out: Path, data: dict[str, Any]) -> dict[str, Any]:
+    """Fig. 2.13's stored data; its figure drawn only if ``out`` lacks it."""
+    name = "correlation_wiping_mouth.png"
+    if not (out / name).is_file():
+        from taskcentric.evaluation.correlation import Correlation, correlation_png
+
+        correlation_png(Correlation(np.array(data["scores"]), np.array(data["accuracy"]),
+                                    np.array(data["success"]), data["pearson"],
+                                    data["spearman"], data["sampled"]), out / name)
+    return {**data, "figure": name}
 
 
-def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
-    """Fig. 2.8 / 2.9: success per task and method, one chart per room."""
+def _bar_charts(out: Path, rows: list[dict[str, Any]], *, keep: bool = False) -> dict[str, str]:
+    """Fig. 2.8 / 2.9: success per task and method, one chart per room (with ``keep``,
+    a room's chart already in ``out`` is kept)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -520,6 +486,10 @@ def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
     figs = {}
     methods = [m for m in METHODS if any(r["method"] == m for r in rows)]
     for env in sorted({r["env"] for r in rows}):
+        name = f"success_{env}.png"
+        if keep and (out / name).is_file():
+            figs[env] = name
+            continue
         mine = [r for r in rows if r["env"] == env]
         tasks = sorted({r["task"] for r in mine})
         fig, ax = plt.subplots(figsize=(max(6, 1.3 * len(tasks)), 4.6))
@@ -545,7 +515,6 @@ def _bar_charts(out: Path, rows: list[dict[str, Any]]) -> dict[str, str]:
         ax.legend(fontsize=8, ncol=len(methods), loc="lower center", bbox_to_anchor=(0.5, 1.0),
                   frameon=False)
         fig.tight_layout()
-        name = f"success_{env}.png"
         try:
             with atomic_output(out / name) as tmp:
                 fig.savefig(tmp, format="png", dpi=120)

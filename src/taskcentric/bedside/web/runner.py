@@ -1,9 +1,11 @@
 """The simulated bedside in real time: one world, one system, stepped at wall speed.
 
-:class:`BedsideRunner` builds the simulated room (as ``bedside run`` does: the
-bed lowest and flat, the robot about 1 m from its side, facing it and looking
-at the tag), the devices and the :class:`~taskcentric.bedside.system.BedsideSystem`,
-and runs two threads:
+:class:`BedsideRunner` builds the simulated room, the devices and the
+:class:`~taskcentric.bedside.system.BedsideSystem` through the functions ``bedside
+run`` builds with (:func:`~taskcentric.bedside.run.build_bedside`: the bed lowest and
+flat, the robot about 1 m from its side, facing it and looking at the tag; TOC's
+lookups chosen among by :func:`~taskcentric.bedside.run.system_selector`), so the
+page chooses the configurations the command would, and runs two threads:
 
 * the **control loop**: every ``DT / speed`` seconds of wall time (``DT`` =
   0.1 s of simulated time) the manual controls tick, the system steps, then
@@ -122,16 +124,18 @@ class SimCamera:
         return w.data.cam_xpos[cid].copy(), d / np.linalg.norm(d)
 
 
-def default_select_factory(room: str, person: str, *, budget: str, workers: int,
-                           seed: int) -> SelectFactory:
-    """Selectors from TOC's cached lookups (built on first use; see ``lookups``)."""
+def default_select_factory(room: str, person: str, *, budget: str,
+                           workers: int) -> SelectFactory:
+    """``bedside run``'s selection (:func:`~taskcentric.bedside.run.system_selector`) of
+    each task, its lookup built on first use with its progress reported."""
 
     def factory(task: str, progress: Callable[[int, int, str], None]):
-        from taskcentric.bedside.lookups import SAMPLES, selector
+        from taskcentric.bedside.lookups import SAMPLES
+        from taskcentric.bedside.run import system_selector
 
         total = SAMPLES[budget]
-        return selector(task, room, person, budget=budget, workers=workers, seed=seed,
-                        progress=lambda done, note="": progress(done, total, str(note)))
+        return system_selector(task, room, person, budget=budget, workers=workers,
+                               progress=lambda done, note="": progress(done, total, str(note)))
 
     return factory
 
@@ -143,8 +147,12 @@ class BedsideRunner:
         room: a room with the robotic bed (name or file).
         person: a built-in person or a person file.
         select_factory: ``(task, progress) -> select`` for TOC's lookup of a task;
-            the default builds (or loads) the cached lookup of ``budget``.
+            the default is ``bedside run``'s selection, on the cached lookup of
+            ``budget`` (:func:`default_select_factory`).
         budget: the lookup budget (``quick`` or ``paper``) of the default factory.
+        seed: the seed of the sensors' noise (as ``bedside run --seed``).
+        shift_x, shift_y: the person's shift along and across the bed from where the
+            system assumes them [m] (as ``bedside run --shift-x``, ``--shift-y``).
         speed: simulated seconds per wall second (1: real time; tests go faster).
         camera_fps: frames per second of wall time (0: no camera).
         camera_size: ``(width, height)`` [px].
@@ -155,7 +163,8 @@ class BedsideRunner:
 
     def __init__(self, room: str = "bed", person: str = "mannequin", *,
                  select_factory: SelectFactory | None = None, budget: str = "quick",
-                 workers: int = 1, seed: int = 0, speed: float = 1.0,
+                 workers: int = 1, seed: int = 0, shift_x: float = 0.0,
+                 shift_y: float = 0.0, speed: float = 1.0,
                  camera_fps: float = 10.0, camera_size: tuple[int, int] = (480, 360),
                  on_state: Callable[[str], None] | None = None,
                  on_frame: Callable[[bytes], None] | None = None,
@@ -171,7 +180,7 @@ class BedsideRunner:
         self.on_frame = on_frame or (lambda b: None)
         self.on_pressure = on_pressure or (lambda s: None)
         self.select_factory = select_factory or default_select_factory(
-            room, person, budget=budget, workers=workers, seed=seed)
+            room, person, budget=budget, workers=workers)
         self.lock = threading.RLock()
         self._queue: queue.SimpleQueue[Command] = queue.SimpleQueue()
         self._wake = threading.Event()
@@ -188,32 +197,23 @@ class BedsideRunner:
         self.frames = 0
         self.seq = 0
         self.connection_note = ""
-        self.build(seed)
+        self.build(seed, shift_x, shift_y)
         self.camera = SimCamera(self.world, self.lock, *camera_size)
         self.teleop = Teleop(self.system, camera_ray=self.camera.ray,
                              fovy_deg=self.camera.fovy_deg,
                              aspect=camera_size[0] / camera_size[1], clock=time.monotonic)
 
     # ------------------------------------------------------------------ building
-    def build(self, seed: int) -> None:
-        """The world, the devices and the system (as ``run_setup`` builds them)."""
-        from taskcentric.bedside.estimation import default_estimator
-        from taskcentric.bedside.run import place_robot, system_model
-        from taskcentric.bedside.sim.world import SimWorld, Truth
-        from taskcentric.bedside.system import BedsideSystem
-        from taskcentric.models.human import load_person
+    def build(self, seed: int, shift_x: float = 0.0, shift_y: float = 0.0) -> None:
+        """The world, the devices and the system, by ``bedside run``'s builder; the robot
+        starts on the person's right (no task is chosen yet; most lookups' side)."""
+        from taskcentric.bedside.run import RunSpec, build_bedside
 
-        world = SimWorld(self.room, self.person, truth=Truth(), seed=seed)
-        frame_world, head_to_offsets, geometry = system_model(world, self.room, self.person)
-        devices = place_robot(world, -1.0, self.dt)  # on the person's right, as most lookups
-        self.world, self.devices = world, devices
-        from taskcentric.bedside.planning import plan
-
-        self.system = BedsideSystem(
-            devices, lambda: world.time, task="feeding", select=self._select,
-            estimator=default_estimator(load_person(self.person)),
-            head_to_offsets=head_to_offsets, frame_world=frame_world, bed_geometry=geometry,
-            planner=self._unlocked(plan))
+        spec = RunSpec(task="feeding", room=self.room, person=self.person, shift_x=shift_x,
+                       shift_y=shift_y, seed=seed)
+        bedside = build_bedside(spec, self._select, side=-1.0, planner_call=self._unlocked,
+                                dt=self.dt)
+        self.world, self.devices, self.system = bedside.world, bedside.devices, bedside.system
 
     def _select(self, offsets: Mapping[str, float]):
         return self._unlocked(self._selectors[self.system.task_name])(offsets)
