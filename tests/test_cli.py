@@ -110,3 +110,26 @@ def test_scene_render_writes_a_png_with_goals(tmp_path, capsys):
     # goal arrows are pure green-ish; the render has some of them
     green = (img[..., 1] > 0.6) & (img[..., 0] < 0.3) & (img[..., 2] < 0.35)
     assert green.sum() > 20
+
+
+@pytest.mark.parametrize("chapter", ["chapter2", "chapter3"])
+def test_report_only_names_a_folder_that_is_not_a_study(tmp_path, capsys, chapter):
+    (tmp_path / "empty").mkdir()
+    assert main(["reproduce", chapter, "--report-only", "--out", str(tmp_path / "empty")]) == 2
+    err = capsys.readouterr().err
+    assert "empty" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_report_only_rewrites_a_chapter3_report_without_a_store(tmp_path, capsys):
+    import shutil
+    from pathlib import Path
+
+    src = Path(__file__).resolve().parents[1] / "docs" / "chapter3_quick"
+    dst = tmp_path / "chapter3_quick"
+    shutil.copytree(src, dst)
+    (dst / "report.md").write_text("stale\n")
+    assert main(["reproduce", "chapter3", "--report-only", "--out", str(dst)]) == 0
+    text = (dst / "report.md").read_text()
+    assert text.startswith("# Chapter 3 study") and "How this figure was reached" in text
+    assert "nothing recomputed" in capsys.readouterr().out
