@@ -11,27 +11,18 @@ from __future__ import annotations
 
 import time
 
-import numpy as np
 import pytest
 
 pytest.importorskip("unified_planning", reason="the planner: pip install -e '.[planning]'")
 pytest.importorskip("up_fast_downward", reason="the planner: pip install -e '.[planning]'")
+
+from selection_stubs import PAIR, StubLookup  # noqa: E402
 
 from taskcentric.bedside import lookups  # noqa: E402
 from taskcentric.bedside.run import LOOKUP_SEED, RunSpec, run_setup  # noqa: E402
 from taskcentric.bedside.web.protocol import Start  # noqa: E402
 from taskcentric.bedside.web.runner import BedsideRunner  # noqa: E402
 
-# taskcentric toc optimize --task bathing_legs --env bed --person mannequin --budget quick
-# --method toc --seed 1: a pair, one configuration on each side of the bed
-PAIR = [
-    {"base": {"x": 1.6950008920600779, "y": -0.9272443025019182, "theta": 0.11444697261973101},
-     "torso": 0.22754762467802453,
-     "bed": {"height": 0.045804419970318797, "head_rest_deg": 53.93914887604026}},
-    {"base": {"x": 1.6143465453968633, "y": 0.9331900773263238, "theta": 3.2796963744365826},
-     "torso": 0.22608638227362854,
-     "bed": {"height": 0.07652067995476519, "head_rest_deg": 26.27226503086441}},
-]  # fmt: skip
 # taskcentric toc optimize --task feeding --env bed --budget quick (tests/web/conftest.py)
 FEEDING = [
     {"base": {"x": 1.138816, "y": -0.906091, "theta": -6.281968}, "torso": 0.288522,
@@ -49,18 +40,6 @@ CASES = [
 ]
 
 
-class StubLookup:
-    """Two samples of the person's offset across the bed, each with its stored set."""
-
-    feature_names_ = ["person/offset_x", "person/offset_y"]
-
-    def __init__(self, sets):
-        self.results_ = [{"configs": s, "score": 1.0} for s in sets]
-        self.X_ = np.array([[0.0, 0.0], [0.0, 0.15]])
-
-    def predict_index(self, rows):
-        d = np.linalg.norm(self.X_[None, :, :] - np.asarray(rows)[:, None, :], axis=2)
-        return d.argmin(axis=1)
 
 
 @pytest.fixture
