@@ -108,7 +108,7 @@ def test_a_killed_run_resumes_without_losing_or_repeating_a_trial(tmp_path, monk
     calls = []
 
     def fake(args):
-        plan, job = args
+        plan, job, _controller = args
         calls.append(mg._key(job))
         return {"participant": job["participant"], "perturbation": job["perturbation"],
                 "trial": job["trial"], "success": job["trial"] != 1,
@@ -125,7 +125,7 @@ def test_a_killed_run_resumes_without_losing_or_repeating_a_trial(tmp_path, monk
     log = tmp_path / "model_gap_trials.jsonl"
     with log.open("w") as f:
         for j in all_jobs[:4]:
-            f.write(json.dumps(fake((None, j))) + "\n")
+            f.write(json.dumps(fake((None, j, None))) + "\n")
         f.write('{"participant": "partic')
     calls.clear()
     info = mg.run_model_gap(plans, tmp_path, seed=7, trials_each=2, trials_all=3)

@@ -70,7 +70,13 @@ import numpy as np
 
 from taskcentric.dressing.arm import ArmDimensions
 from taskcentric.dressing.cloth import ClothParams
-from taskcentric.dressing.execution import ExecutionPlan, TrialRecord, _init_worker, run_trial
+from taskcentric.dressing.execution import (
+    ControllerParams,
+    ExecutionPlan,
+    TrialRecord,
+    _init_worker,
+    run_trial,
+)
 from taskcentric.dressing.garment import GownSpec
 from taskcentric.dressing.participant import Participant
 
@@ -214,13 +220,14 @@ def jobs(plans: Mapping[str, ExecutionPlan], seed: int, trials_each: int = 10,
     return out
 
 
-def _trial(args: tuple[ExecutionPlan, dict[str, Any]]) -> dict[str, Any]:
-    plan, job = args
+def _trial(args: tuple[ExecutionPlan, dict[str, Any], ControllerParams | None]
+           ) -> dict[str, Any]:
+    plan, job, controller = args
     d: Draw = job["draw"]
     ep = ExecutionPlan(participant=d.person(plan.participant), subtasks=plan.subtasks,
                        source=plan.source)
     rec, _ = run_trial(ep, job["trial"], arm_motion_deg=d.arm_motion_deg, seed=job["run_seed"],
-                       params=d.cloth(), gown=d.gown())
+                       params=d.cloth(), gown=d.gown(), controller=controller)
     return {"participant": job["participant"], "perturbation": job["perturbation"],
             "trial": job["trial"], "success": bool(rec.success),
             "arm_fraction": round(arm_fraction(ep, rec), 4), "failure": _failure(rec),
@@ -280,8 +287,13 @@ def _write_csv(path: Path, columns: Sequence[str], rows: Sequence[Mapping[str, A
 def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: int,
                   trials_each: int = 10, trials_all: int = 20, workers: int = 1,
                   progress: Callable[[int, int, dict[str, Any]], None] | None = None,
-                  ) -> dict[str, Any]:
+                  perturbations: Sequence[str] = PERTURBATIONS,
+                  controller: ControllerParams | None = None) -> dict[str, Any]:
     """Run (or resume) the model-gap trials of ``plans`` (name -> plan) into ``out``.
+
+    ``perturbations`` (a subset of :data:`PERTURBATIONS`) and ``controller`` (default
+    :class:`~taskcentric.dressing.execution.ControllerParams`, the plans' own) serve the
+    comparison of designs on development seeds (``benchmarks/bench_model_gap_designs.py``).
 
     Returns the summary written to ``model_gap.json``: the settings, the per-participant
     rows of :func:`summarize` and the wall time of this invocation.
@@ -290,8 +302,10 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
     out.mkdir(parents=True, exist_ok=True)
     log = out / "model_gap_trials.jsonl"
     done = read_finished(log)
-    todo = [j for j in jobs(plans, seed, trials_each, trials_all) if _key(j) not in done]
-    order = [_key(j) for j in jobs(plans, seed, trials_each, trials_all)]
+    every = [j for j in jobs(plans, seed, trials_each, trials_all)
+             if j["perturbation"] in perturbations]
+    todo = [j for j in every if _key(j) not in done]
+    order = [_key(j) for j in every]
     total, t0 = len(order), time.perf_counter()
     torn = log.is_file() and log.stat().st_size > 0 and not log.read_bytes().endswith(b"\n")
     with log.open("a", encoding="utf-8") as f:
@@ -305,7 +319,7 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
             if progress:
                 progress(len(done), total, row)
 
-        args = [(plans[j["participant"]], j) for j in todo]
+        args = [(plans[j["participant"]], j, controller) for j in todo]
         if workers <= 1:
             for a in args:
                 keep(_trial(a))
@@ -323,6 +337,7 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
             "perturbations": list(PERTURBATIONS), "scale_gap": SCALE_GAP,
             "arm_gap_m": ARM_GAP_M, "model_arm_motion_deg": MODEL_ARM_MOTION_DEG,
             "gap_arm_motion_deg": GAP_ARM_MOTION_DEG, "fabric_bending_nm": FABRIC_BENDING_NM,
+            "controller": dataclasses.asdict(controller or ControllerParams()),
             "commit": source_commit(), "computed_this_run": len(todo),
             "wall_seconds_this_run": round(time.perf_counter() - t0, 1),
             "trial_core_seconds": round(sum(float(r["wall_seconds"]) for r in rows), 1),
