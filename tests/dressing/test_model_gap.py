@@ -162,3 +162,15 @@ def test_a_missing_participant_or_plans_folder_is_named(tmp_path, capsys):
     assert main(["dressing", "model-gap", "--plans", str(PLANS), "--participants", "nobody",
                  "--out", str(tmp_path / "o")]) == 2
     assert "nobody" in capsys.readouterr().err
+
+
+def test_matched_trials_are_the_model_and_stay_out_of_the_pooled_gap():
+    assert mg.draw("matched", np.random.default_rng(0), ["left"]) == mg.Draw()
+    plans = {"participant6": _plan()}
+    gap = mg.jobs(plans, 303, 2, 3)
+    every = mg.jobs(plans, 303, 2, 3, mg.KINDS)
+    assert [j for j in every if j["perturbation"] != "matched"] == gap  # the same draws
+    rows = [{"participant": "p", "perturbation": j["perturbation"], "trial": j["trial"],
+             "success": j["perturbation"] == "matched", "arm_fraction": 0.0} for j in every]
+    pooled = [r for r in mg.summarize(rows) if r["perturbation"] == "pooled"][0]
+    assert pooled["trials"] == len(gap) and pooled["success_rate"] == 0.0

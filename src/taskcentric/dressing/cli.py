@@ -68,10 +68,15 @@ def add_parser(subparsers: Any) -> None:
                         "(default docs/chapter4/plans)")
     g.add_argument("--participants", default=None, metavar="NAME,...",
                    help="only these participants (default: every built-in one with a plan)")
+    g.add_argument("--kinds", default=None, metavar="KIND,...",
+                   help="the kinds of trial (default: every one, friction, stretch, bending, "
+                        "gown_size, arm_dimensions, arm_motion_10deg, all, and matched: the "
+                        "model itself)")
     g.add_argument("--trials-each", type=ca.int_in(1, 1000, "a number of trials"), default=10,
                    help="trials per single perturbation (default 10)")
     g.add_argument("--trials-all", type=ca.int_in(1, 1000, "a number of trials"), default=20,
-                   help="trials with every perturbation at once (default 20)")
+                   help="trials with every perturbation at once, and of the matched model "
+                        "(default 20)")
     g.add_argument("--seed", type=ca.int_in(0, 2**32 - 1, "a seed"), default=None,
                    help="seed of the draws and trials (default: the protocol's model-gap "
                         "seed, taskcentric.protocol.MODEL_GAP_SEED)")
@@ -220,11 +225,14 @@ def cmd_model_gap(args: argparse.Namespace) -> int:
     from taskcentric.protocol import MODEL_GAP_SEED
 
     names = [n.strip() for n in args.participants.split(",")] if args.participants else None
+    kinds = (ca.name_list(args.kinds, "--kinds", choices=mg.KINDS, what="a kind of trial")
+             if args.kinds else list(mg.KINDS))
     plans = mg.load_study_plans(args.plans, names)
     out = output_dir(args.out)
     seed = MODEL_GAP_SEED if args.seed is None else args.seed
     info = mg.run_model_gap(plans, out, seed=seed, trials_each=args.trials_each,
                             trials_all=args.trials_all, workers=args.workers,
+                            perturbations=kinds,
                             progress=None if args.quiet else mg.print_progress)
     for row in info["summary"]:
         if row["perturbation"] == "pooled":

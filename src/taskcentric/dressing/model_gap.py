@@ -82,6 +82,10 @@ from taskcentric.dressing.participant import Participant
 
 PERTURBATIONS = ("friction", "stretch", "bending", "gown_size", "arm_dimensions",
                  "arm_motion_10deg", "all")
+KINDS = (*PERTURBATIONS, "matched")
+"""Every kind of trial: the perturbations, then ``matched`` (no departure from the model:
+5 deg of arm motion, the model's cloth, gown and arms), the matched-model figure under the
+same seed and controller. A kind's index (which seeds its draws) never changes."""
 SCALE_GAP = 0.30
 """Cloth friction, stretch stiffness, bending stiffness and gown size: a draw in 1 +- this."""
 ARM_GAP_M = 0.01
@@ -158,9 +162,9 @@ def _moved_arm(a: ArmDimensions, d: Sequence[float]) -> ArmDimensions:
 
 
 def draw(perturbation: str, rng: np.random.Generator, sides: Sequence[str]) -> Draw:
-    """The departure of one trial of ``perturbation`` (one of :data:`PERTURBATIONS`)."""
-    if perturbation not in PERTURBATIONS:
-        raise ValueError(f"unknown perturbation {perturbation!r}; known: {PERTURBATIONS}")
+    """The departure of one trial of ``perturbation`` (one of :data:`KINDS`)."""
+    if perturbation not in KINDS:
+        raise ValueError(f"unknown perturbation {perturbation!r}; known: {KINDS}")
     every = perturbation == "all"
 
     def scale() -> float:
@@ -206,14 +210,16 @@ def _seed(seed: int, name: str, *rest: int) -> np.random.SeedSequence:
 
 
 def jobs(plans: Mapping[str, ExecutionPlan], seed: int, trials_each: int = 10,
-         trials_all: int = 20) -> list[dict[str, Any]]:
-    """Every trial of the run, each with its draw and seeds."""
+         trials_all: int = 20, kinds: Sequence[str] = PERTURBATIONS) -> list[dict[str, Any]]:
+    """Every trial of the run (of the ``kinds`` asked for), each with its draw and seeds."""
     out = []
     for name, plan in plans.items():
         sides = [s for s, _ in plan.arms()]
-        for k, pert in enumerate(PERTURBATIONS):
+        for k, pert in enumerate(KINDS):
+            if pert not in kinds:
+                continue
             run_seed = int(_seed(seed, name, k).generate_state(1)[0])
-            for i in range(trials_all if pert == "all" else trials_each):
+            for i in range(trials_all if pert in ("all", "matched") else trials_each):
                 d = draw(pert, np.random.default_rng(_seed(seed, name, k, i, 1)), sides)
                 out.append({"participant": name, "perturbation": pert, "trial": i,
                             "run_seed": run_seed, "draw": d})
@@ -259,13 +265,15 @@ def read_finished(path: Path) -> dict[tuple[str, str, int], dict[str, Any]]:
 
 
 def summarize(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Per participant: one row per perturbation and one ``pooled`` row over them all."""
+    """Per participant: one row per kind of trial and one ``pooled`` row over the model-gap
+    trials (every kind but ``matched``)."""
     out = []
     names = list(dict.fromkeys(r["participant"] for r in rows))
     for name in names:
         mine = [r for r in rows if r["participant"] == name]
-        groups = [(p, [r for r in mine if r["perturbation"] == p]) for p in PERTURBATIONS]
-        for pert, rs in [*groups, ("pooled", mine)]:
+        groups = [(p, [r for r in mine if r["perturbation"] == p]) for p in KINDS]
+        gap = [r for r in mine if r["perturbation"] != "matched"]
+        for pert, rs in [*groups, ("pooled", gap)]:
             if not rs:
                 continue
             out.append({"participant": name, "perturbation": pert, "trials": len(rs),
@@ -291,7 +299,7 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
                   controller: ControllerParams | None = None) -> dict[str, Any]:
     """Run (or resume) the model-gap trials of ``plans`` (name -> plan) into ``out``.
 
-    ``perturbations`` (a subset of :data:`PERTURBATIONS`) and ``controller`` (default
+    ``perturbations`` (a subset of :data:`KINDS`) and ``controller`` (default
     :class:`~taskcentric.dressing.execution.ControllerParams`, the plans' own) serve the
     comparison of designs on development seeds (``benchmarks/bench_model_gap_designs.py``).
 
@@ -302,8 +310,7 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
     out.mkdir(parents=True, exist_ok=True)
     log = out / "model_gap_trials.jsonl"
     done = read_finished(log)
-    every = [j for j in jobs(plans, seed, trials_each, trials_all)
-             if j["perturbation"] in perturbations]
+    every = jobs(plans, seed, trials_each, trials_all, perturbations)
     todo = [j for j in every if _key(j) not in done]
     order = [_key(j) for j in every]
     total, t0 = len(order), time.perf_counter()
@@ -334,7 +341,7 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
     from taskcentric.provenance import source_commit
 
     info = {"seed": seed, "trials_each": trials_each, "trials_all": trials_all,
-            "perturbations": list(PERTURBATIONS), "scale_gap": SCALE_GAP,
+            "perturbations": list(perturbations), "scale_gap": SCALE_GAP,
             "arm_gap_m": ARM_GAP_M, "model_arm_motion_deg": MODEL_ARM_MOTION_DEG,
             "gap_arm_motion_deg": GAP_ARM_MOTION_DEG, "fabric_bending_nm": FABRIC_BENDING_NM,
             "controller": dataclasses.asdict(controller or ControllerParams()),
