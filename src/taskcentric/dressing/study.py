@@ -179,7 +179,7 @@ HISTORY: tuple[DesignChange, ...] = (
     DesignChange(
         "the radius baseline read as the original ran it (a pose is rejected only when a "
         "labelled neighbour within 7.5 deg is bad) instead of ours (no neighbour: infeasible); "
-        "the classifier's headline on the second held-out set alone", "",
+        "the classifier's headline on the second held-out set alone", "6294442",
         "issue 22: 89 % of the held-out poses have no labelled neighbour within 7.5 deg",
         "radius rule, pooled held-out, forearm / whole arm",
         "24.0 / 26.2 % (our strict reading)", "83.6 / 80.9 % (the original's reading)"),
