@@ -27,6 +27,7 @@ DESIGNS = {
     "model": ControllerParams(),
     "near35": dataclasses.replace(ControllerParams(), distance_target=0.035),
     "near40": dataclasses.replace(ControllerParams(), distance_target=0.040),
+    "track": dataclasses.replace(ControllerParams(), lateral_tracking=True),
 }
 
 

@@ -174,3 +174,22 @@ def test_matched_trials_are_the_model_and_stay_out_of_the_pooled_gap():
              "success": j["perturbation"] == "matched", "arm_fraction": 0.0} for j in every]
     pooled = [r for r in mg.summarize(rows) if r["perturbation"] == "pooled"][0]
     assert pooled["trials"] == len(gap) and pooled["success_rate"] == 0.0
+
+
+def test_lateral_tracking_reads_the_arms_shift_from_the_plan():
+    from taskcentric.dressing.execution import ControllerParams, _nearest_on_axis
+
+    assert ControllerParams().lateral_tracking is False  # the plans' own controller
+    plan = _plan()
+    sub = plan.subtasks[0]
+    arm = plan.participant.pose(sub.arm, sub.q_deg)
+    moved = plan.participant.pose(sub.arm, (sub.q_deg[0], sub.q_deg[1] + 8.0, *sub.q_deg[2:]))
+    p = arm.wrist + np.array([0.0, 0.0, 0.10])
+    q = _nearest_on_axis(p, arm)
+    poly = arm.polyline()
+    # on the axis, and nearer p than any polyline vertex
+    assert min(np.linalg.norm(q - v) for v in poly) >= 0 and \
+        np.linalg.norm(p - q) <= min(np.linalg.norm(p - v) for v in poly) + 1e-12
+    shift = _nearest_on_axis(p, moved) - q
+    assert np.linalg.norm(shift) > 0.01  # an 8 deg turn moves the wrist's axis point
+    assert np.allclose(_nearest_on_axis(p, arm), q)

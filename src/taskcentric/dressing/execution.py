@@ -259,6 +259,13 @@ class ControllerParams:
         max_turn_rate: the tool's orientation turns toward the waypoint's at most this
             fast [deg/s].
         time_slack: a subtask ends unfinished after ``2 * path / speed + time_slack`` [s].
+        lateral_tracking: also follow the arm across the tool (the tool's Y): while the
+            distance loop acts, the waypoint's Y error gets the limb's shift across the tool
+            from where the plan put it, read (with ``lateral_noise``) as an electrode
+            array's estimate of the limb's position would give it (capacitive arm tracking
+            for dressing, Erickson et al., ICRA 2018). A design under test for the model
+            gap; off in the plans' validation and the study.
+        lateral_noise: the lateral reading's Gaussian noise [m].
     """
 
     period: float = 0.02
@@ -272,6 +279,8 @@ class ControllerParams:
     sensor_noise: float = 0.002
     max_turn_rate: float = 90.0
     time_slack: float = 5.0
+    lateral_tracking: bool = False
+    lateral_noise: float = 0.01
 
 
 def distance_correction(measured: float | None, target: float = 0.05, cap: float = 0.05
@@ -294,6 +303,21 @@ def tool_velocity(error_tool: NDArray[np.float64], previous: NDArray[np.float64]
         v = v + c.kd * (error_tool - previous) / c.period
     n = float(np.linalg.norm(v))
     return v * (speed / n) if n > speed else v
+
+
+def _nearest_on_axis(p: NDArray[np.float64], arm: ArmGeometry) -> NDArray[np.float64]:
+    """The point of the arm's axis (fingertip to shoulder) nearest ``p``."""
+    poly = arm.polyline()
+    best, q_best = math.inf, poly[0]
+    for a, b in zip(poly[:-1], poly[1:], strict=True):
+        ab = b - a
+        L2 = float(np.dot(ab, ab))
+        t = min(max(float(np.dot(p - a, ab)) / L2, 0.0), 1.0) if L2 > 0 else 0.0
+        q = a + t * ab
+        d = float(np.linalg.norm(p - q))
+        if d < best:
+            best, q_best = d, q
+    return q_best
 
 
 def _over_limb(p: NDArray[np.float64], arm: ArmGeometry, margin: float = 0.01) -> bool:
@@ -481,6 +505,7 @@ class _ArmRun:
         self.tool_R = first.waypoints[0].rotation.copy()
         self.q = np.asarray(first.q_deg, float)
         self.planned = self.q.copy()
+        self.planned_arm = arm0
         self.arm = arm0
         self.q_of_t: Callable[[float], NDArray[np.float64]] = lambda t: self.q
         self.record_k = int(round(record_every / p.timestep)) if record_every > 0 else 0
@@ -565,6 +590,8 @@ class _ArmRun:
                     stat["collision"] = True
                     return False
                 meas = true_d + float(self.noise_rng.normal(0.0, c.sensor_noise))
+                lateral_reading = (float(self.noise_rng.normal(0.0, c.lateral_noise))
+                                   if c.lateral_tracking else 0.0)
                 if not self.engaged and meas <= c.engage_distance:
                     self.engaged = True
                 use_d = (self.engaged and meas <= c.sensor_range
@@ -574,6 +601,11 @@ class _ArmRun:
                          else self.tool_R.T @ (wps[i].position - self.tool_pos))
                     if use_d:
                         e[2] = distance_correction(meas, c.distance_target, c.distance_cap)
+                        if c.lateral_tracking:  # the arm's shift across the tool from the plan
+                            moved = (_nearest_on_axis(self.tool_pos, self.arm)
+                                     - _nearest_on_axis(self.tool_pos, self.planned_arm))
+                            across = float((self.tool_R.T @ moved)[1]) + lateral_reading
+                            e[1] += float(np.clip(across, -c.distance_cap, c.distance_cap))
                     if wps is None:
                         break
                     reach = float(np.linalg.norm(e[:2] if use_d else e))
@@ -638,6 +670,7 @@ class _ArmRun:
             t_pull = float(self.d.time)
             self.q_of_t = lambda t, q=planned, dr=drift, tp=t_pull: q + dr.delta(t - tp)
             self.planned = planned
+            self.planned_arm = self.person.pose(self.side, planned)  # type: ignore[arg-type]
             if ok:
                 stat["max_drift"] = 0.0
                 ok = self._track(sub.waypoints, stat)

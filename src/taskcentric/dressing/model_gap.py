@@ -306,6 +306,9 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
     Returns the summary written to ``model_gap.json``: the settings, the per-participant
     rows of :func:`summarize` and the wall time of this invocation.
     """
+    from taskcentric.provenance import source_commit
+
+    commit = source_commit()  # the code this run loads now, not the tree's at its end
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     log = out / "model_gap_trials.jsonl"
@@ -338,14 +341,12 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
     summary = summarize(rows)
     _write_csv(out / "model_gap_trials.csv", TRIAL_COLUMNS, rows)
     _write_csv(out / "model_gap.csv", SUMMARY_COLUMNS, summary)
-    from taskcentric.provenance import source_commit
-
     info = {"seed": seed, "trials_each": trials_each, "trials_all": trials_all,
             "perturbations": list(perturbations), "scale_gap": SCALE_GAP,
             "arm_gap_m": ARM_GAP_M, "model_arm_motion_deg": MODEL_ARM_MOTION_DEG,
             "gap_arm_motion_deg": GAP_ARM_MOTION_DEG, "fabric_bending_nm": FABRIC_BENDING_NM,
             "controller": dataclasses.asdict(controller or ControllerParams()),
-            "commit": source_commit(), "computed_this_run": len(todo),
+            "commit": commit, "computed_this_run": len(todo),
             "wall_seconds_this_run": round(time.perf_counter() - t0, 1),
             "trial_core_seconds": round(sum(float(r["wall_seconds"]) for r in rows), 1),
             "summary": summary}
