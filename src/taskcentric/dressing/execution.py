@@ -305,35 +305,34 @@ def tool_velocity(error_tool: NDArray[np.float64], previous: NDArray[np.float64]
     return v * (speed / n) if n > speed else v
 
 
-def _nearest_on_axis(p: NDArray[np.float64], arm: ArmGeometry) -> NDArray[np.float64]:
-    """The point of the arm's axis (fingertip to shoulder) nearest ``p``."""
+def _axis_projection(p: NDArray[np.float64], arm: ArmGeometry
+                     ) -> tuple[NDArray[np.float64], float, float]:
+    """The point of the arm's axis (fingertip to shoulder) nearest ``p``, its arc length
+    from the fingertip [m] and the axis's whole length [m]."""
     poly = arm.polyline()
-    best, q_best = math.inf, poly[0]
+    best, q_best, s_best, s0 = math.inf, poly[0], 0.0, 0.0
     for a, b in zip(poly[:-1], poly[1:], strict=True):
         ab = b - a
-        L2 = float(np.dot(ab, ab))
-        t = min(max(float(np.dot(p - a, ab)) / L2, 0.0), 1.0) if L2 > 0 else 0.0
+        L = float(np.linalg.norm(ab))
+        t = min(max(float(np.dot(p - a, ab)) / (L * L), 0.0), 1.0) if L > 0 else 0.0
         q = a + t * ab
         d = float(np.linalg.norm(p - q))
         if d < best:
-            best, q_best = d, q
-    return q_best
+            best, q_best, s_best = d, q, s0 + t * L
+        s0 += L
+    return q_best, s_best, s0
+
+
+def _nearest_on_axis(p: NDArray[np.float64], arm: ArmGeometry) -> NDArray[np.float64]:
+    """The point of the arm's axis (fingertip to shoulder) nearest ``p``."""
+    return _axis_projection(p, arm)[0]
 
 
 def _over_limb(p: NDArray[np.float64], arm: ArmGeometry, margin: float = 0.01) -> bool:
     """The point ``p`` projects onto the arm's axis strictly between the fingertip and the
     shoulder joint (more than ``margin`` [m] from either end)."""
-    poly = arm.polyline()
-    best, s_best, s0 = math.inf, 0.0, 0.0
-    for a, b in zip(poly[:-1], poly[1:], strict=True):
-        ab = b - a
-        L = float(np.linalg.norm(ab))
-        t = min(max(float(np.dot(p - a, ab)) / (L * L), 0.0), 1.0) if L > 0 else 0.0
-        d = float(np.linalg.norm(p - (a + t * ab)))
-        if d < best:
-            best, s_best = d, s0 + t * L
-        s0 += L
-    return margin < s_best < s0 - margin
+    _, s, length = _axis_projection(p, arm)
+    return margin < s < length - margin
 
 
 def _turn_toward(R: NDArray[np.float64], R_goal: NDArray[np.float64], max_angle: float
