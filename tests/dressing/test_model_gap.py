@@ -193,3 +193,15 @@ def test_lateral_tracking_reads_the_arms_shift_from_the_plan():
     shift = _nearest_on_axis(p, moved) - q
     assert np.linalg.norm(shift) > 0.01  # an 8 deg turn moves the wrist's axis point
     assert np.allclose(_nearest_on_axis(p, arm), q)
+
+
+def test_a_broken_plan_file_is_named_not_a_traceback(tmp_path, capsys):
+    from taskcentric.cli import main
+
+    (tmp_path / "participant6").mkdir()
+    (tmp_path / "participant6" / "plan.json").write_text('{"format": ')
+    assert main(["dressing", "model-gap", "--plans", str(tmp_path), "--participants",
+                 "participant6", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "plan.json" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1

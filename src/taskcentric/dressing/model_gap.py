@@ -232,12 +232,13 @@ def _trial(args: tuple[ExecutionPlan, dict[str, Any], ControllerParams | None]
     d: Draw = job["draw"]
     ep = ExecutionPlan(participant=d.person(plan.participant), subtasks=plan.subtasks,
                        source=plan.source)
+    cloth = d.cloth()
     rec, _ = run_trial(ep, job["trial"], arm_motion_deg=d.arm_motion_deg, seed=job["run_seed"],
-                       params=d.cloth(), gown=d.gown(), controller=controller)
+                       params=cloth, gown=d.gown(), controller=controller)
     return {"participant": job["participant"], "perturbation": job["perturbation"],
             "trial": job["trial"], "success": bool(rec.success),
             "arm_fraction": round(arm_fraction(ep, rec), 4), "failure": _failure(rec),
-            "friction": round(d.cloth().friction, 4), "stretch_scale": round(d.stretch_scale, 4),
+            "friction": round(cloth.friction, 4), "stretch_scale": round(d.stretch_scale, 4),
             "bending_stiffness_nm": float(f"{d.bending_stiffness:.4g}"),
             "gown_scale": round(d.gown_scale, 4), "arm_motion_deg": d.arm_motion_deg,
             "arm_deltas_cm": ";".join(f"{side}:" + ",".join(f"{100 * x:.2f}" for x in v)
@@ -284,12 +285,12 @@ def summarize(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 
 def _write_csv(path: Path, columns: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with tmp.open("w", newline="", encoding="utf-8") as f:
+    from taskcentric.fileio import atomic_output
+
+    with atomic_output(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as f:
         w = csv.DictWriter(f, fieldnames=list(columns), extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
-    os.replace(tmp, path)
 
 
 def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: int,
@@ -306,6 +307,7 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
     Returns the summary written to ``model_gap.json``: the settings, the per-participant
     rows of :func:`summarize` and the wall time of this invocation.
     """
+    from taskcentric.fileio import atomic_write_text
     from taskcentric.provenance import source_commit
 
     commit = source_commit()  # the code this run loads now, not the tree's at its end
@@ -350,20 +352,21 @@ def run_model_gap(plans: Mapping[str, ExecutionPlan], out: str | Path, *, seed: 
             "wall_seconds_this_run": round(time.perf_counter() - t0, 1),
             "trial_core_seconds": round(sum(float(r["wall_seconds"]) for r in rows), 1),
             "summary": summary}
-    tmp = out / ".model_gap.json.tmp"
-    tmp.write_text(json.dumps(info, indent=1) + "\n", encoding="utf-8")
-    os.replace(tmp, out / "model_gap.json")
+    atomic_write_text(out / "model_gap.json", json.dumps(info, indent=1) + "\n")
     return info
 
 
 def load_study_plans(plans_dir: str | Path, names: Sequence[str] | None = None
                      ) -> dict[str, ExecutionPlan]:
-    """The Chapter 4 study's plans (``plans_dir/<participant>/plan.json``), built-in
-    participants in name order, each checked to be the plan its ``result.json`` validated
-    (the same file the study executed)."""
+    """The Chapter 4 study's plans (``plans_dir/<participant>/plan.json``) of the built-in
+    participants (or ``names``), in name order, parsed as ``dressing simulate`` parses a
+    plan. They are the study's own outputs, read as they are: the committed ones predate
+    plan.json's ``made_for`` record, so :func:`~taskcentric.dressing.plan_file.read_plan`'s
+    checks are not made."""
     from taskcentric.dressing.execution import parse_plan
     from taskcentric.dressing.participant import builtin_participants
     from taskcentric.errors import InvalidInputError
+    from taskcentric.fileio import read_json
 
     root = Path(plans_dir)
     out: dict[str, ExecutionPlan] = {}
@@ -374,7 +377,7 @@ def load_study_plans(plans_dir: str | Path, names: Sequence[str] | None = None
                 raise InvalidInputError("participant", name,
                                         f"a participant with a plan under {root}")
             continue
-        plan = json.loads(f.read_text(encoding="utf-8"))
+        plan = read_json(f, kind="plan file")
         out[name] = parse_plan(plan, source=str(f), base_dir=f.parent)
     if not out:
         raise InvalidInputError("plans", str(root), "a folder of <participant>/plan.json "
