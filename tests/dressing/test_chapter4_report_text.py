@@ -64,14 +64,15 @@ def _row(name: str, k: int, trials: int = 20, plan_s: float = 300.0,
 
 def _write_model_gap(out: Path, wins: dict[str, dict[str, int]], arm: float = 1.0,
                      failure: str = "left whole_arm: caught (tool_collision)",
-                     summary_off: int = 0) -> None:
+                     summary_off: int = 0, kinds: tuple[str, ...] = PERTS) -> None:
     """A small fake pair ``model_gap.csv`` / ``model_gap_trials.csv`` (10 trials per
-    perturbation, 20 for ``all``): ``wins[name][perturbation]`` trials succeed;
-    ``summary_off`` adds that many successes to the summary's first row (files disagree)."""
+    perturbation, 20 for ``all`` and ``matched``): ``wins[name][perturbation]`` trials
+    succeed; ``summary_off`` adds that many successes to the summary's first row (files
+    disagree); ``kinds``: the perturbations written (``matched`` among them or not)."""
     trials = []
     for name, per in wins.items():
-        for p in PERTS:
-            n = 20 if p == "all" else 10
+        for p in kinds:
+            n = 20 if p in ("all", "matched") else 10
             for t in range(n):
                 ok = t < per.get(p, n)
                 trials.append({"participant": name, "perturbation": p, "trial": t,
@@ -88,9 +89,9 @@ def _write_model_gap(out: Path, wins: dict[str, dict[str, int]], arm: float = 1.
         w.writeheader()
         first = True
         for name in wins:
-            for p in (*PERTS, "pooled"):
-                rs = [t for t in trials if t["participant"] == name
-                      and p in ("pooled", t["perturbation"])]
+            for p in (*kinds, "pooled"):
+                rs = [t for t in trials if t["participant"] == name and (
+                      t["perturbation"] == p or (p == "pooled" and t["perturbation"] != "matched"))]
                 k = sum(t["success"] for t in rs) + (summary_off if first else 0)
                 first = False
                 w.writerow({"participant": name, "perturbation": p, "trials": len(rs),
@@ -135,6 +136,18 @@ def test_the_report_leads_with_the_model_gap_confirmation(tmp_path):
     assert ("Failing trials (3 of 160): participant3: left whole_arm: caught (tool_collision) "
             "x3 (friction 1, all 2).") in lead
     assert "disagree" not in lead
+
+
+def test_matched_trials_stay_out_of_the_gaps_figures(tmp_path):
+    _write_model_gap(tmp_path, {"participant3": {"friction": 9, "all": 18, "matched": 0}},
+                     kinds=(*PERTS, "matched"))
+    text = _report(tmp_path, [_row("participant3", 20)], _feasibility())
+    lead = text[text.index("## Execution under a model gap"):text.index("## Fig. 4.4")]
+    assert "| participant3 | 9/10 | 10/10 | 10/10 | 10/10 | 10/10 | 10/10 | 18/20 | 77/80 " in lead
+    assert "| matched |" not in lead and "| 0/20 |" not in lead
+    assert "The matched model in the same run (its seed and controller, no departure): " \
+           "participant3 0/20 (not part of the gap's figures)." in lead
+    assert "Failing trials (3 of 80)" in lead
 
 
 def test_without_the_model_gap_files_the_report_says_it_is_not_run(tmp_path):

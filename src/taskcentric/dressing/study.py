@@ -439,9 +439,12 @@ class ModelGapRun:
 
     Attributes:
         summary: ``model_gap.csv``'s rows, one per participant and perturbation (its
-            ``pooled`` rows left out), with ``trials`` (int) and ``success_rate`` (float).
-        trials: ``model_gap_trials.csv``'s rows with ``success`` (bool) and
+            ``pooled`` and ``matched`` rows left out), with ``trials`` (int) and
+            ``success_rate`` (float).
+        trials: ``model_gap_trials.csv``'s model-gap rows with ``success`` (bool) and
             ``arm_fraction`` (float); empty when the file is absent.
+        matched: its ``matched`` rows (the model itself under the same seed and
+            controller, ``dressing model-gap --kinds``): not part of the gap's figures.
         seed: the run's seed (``model_gap.json``'s; :data:`protocol.MODEL_GAP_SEED` when
             the folder has no such file, see ``seed_recorded``).
         seed_recorded: whether ``model_gap.json`` recorded the seed.
@@ -453,6 +456,7 @@ class ModelGapRun:
     seed: int
     seed_recorded: bool
     commit: str | None
+    matched: tuple[dict, ...] = ()
 
 
 def _bool(v: str) -> bool:
@@ -473,11 +477,11 @@ def read_model_gap(out: str | Path) -> ModelGapRun | None:
     path = out / "model_gap.csv"
     if not path.is_file():
         return None
-    summary, trials = [], []
+    summary, trials, matched = [], [], []
     try:
         with path.open(newline="", encoding="utf-8") as fh:
             for r in csv.DictReader(fh):
-                if r["perturbation"] == "pooled":
+                if r["perturbation"] in ("pooled", "matched"):
                     continue
                 summary.append({**r, "trials": int(r["trials"]),
                                 "success_rate": float(r["success_rate"]),
@@ -486,9 +490,10 @@ def read_model_gap(out: str | Path) -> ModelGapRun | None:
         if path.is_file():
             with path.open(newline="", encoding="utf-8") as fh:
                 for r in csv.DictReader(fh):
-                    trials.append({**r, "trial": int(r["trial"]), "success": _bool(r["success"]),
-                                   "arm_fraction": float(r["arm_fraction"]),
-                                   "failure": r.get("failure") or ""})
+                    row = {**r, "trial": int(r["trial"]), "success": _bool(r["success"]),
+                           "arm_fraction": float(r["arm_fraction"]),
+                           "failure": r.get("failure") or ""}
+                    (matched if r["perturbation"] == "matched" else trials).append(row)
     except (OSError, KeyError, ValueError, TypeError) as e:
         raise ModelFileError(str(path), f"not a model-gap table ({type(e).__name__}: {e})"
                              ) from None
@@ -496,7 +501,7 @@ def read_model_gap(out: str | Path) -> ModelGapRun | None:
     seed = info.get("seed")
     return ModelGapRun(tuple(summary), tuple(trials),
                        int(seed) if seed is not None else MODEL_GAP_SEED, seed is not None,
-                       info.get("commit"))
+                       info.get("commit"), tuple(matched))
 
 
 def _span(shares: list[float]) -> str:
@@ -598,7 +603,12 @@ def _model_gap_lines(out: Path, rows: list[dict], seed: int) -> list[str]:
         + (_span([dev[n]["execution_success_rate"] for n in names if n in dev])
            if any(n in dev for n in names) else "no figure for these participants")
         + f". Mean arm fraction dressed over the {n_trials} trials: "
-        + (f"{mean_af:.3f}" if mean_af == mean_af else "n/a") + ".", "",
+        + (f"{mean_af:.3f}" if mean_af == mean_af else "n/a") + "."
+        + (" The matched model in the same run (its seed and controller, no departure): "
+           + ", ".join(f"{n} {_kn(sum(t['success'] for t in ts), len(ts))}"
+                       for n in names if (ts := [t for t in run.matched
+                                                 if t["participant"] == n]))
+           + " (not part of the gap's figures)." if run.matched else ""), "",
         f"Targets: execution >= {_pct(EXECUTION_TARGET)} pooled under the model gap for every "
         f"built-in participant: **{_met(not missing and not below)}** ({len(at)} of "
         f"{len(builtin)} at or above"
