@@ -7,72 +7,78 @@ Chapter 2: the default method (toc_robust) >= 93 % pooled on each confirmation s
 every (room, task) pair >= 85 %. Chapter 3: the randomized full system >= 95 % on each
 confirmation seed, Table 3.1 full 9/9, the fault matrix 0 safety violations. Chapter 4:
 execution >= 90 % pooled under the model gap for every built-in participant, mean arm
-fraction dressed >= 0.9. A folder not yet run is reported as missing, not as met.
+fraction dressed >= 0.9. A folder not yet run is reported as missing, not as met. Each
+folder is read, and judged, by its study report's own functions.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 from pathlib import Path
 
-from taskcentric.protocol import MODEL_GAP_SEED, protocol
-
-DEFAULT = "toc_robust"
-
-
-def _rows(path: Path) -> list[dict[str, str]]:
-    with path.open(newline="", encoding="utf-8") as f:
-        return list(csv.DictReader(f))
+from taskcentric.protocol import protocol
 
 
 def chapter2(folder: Path) -> dict | None:
-    if not (folder / "pooled.json").is_file():
+    """The Chapter 2 report's own reading of a folder (``study_report.read_run_figures``)."""
+    from taskcentric.evaluation.study_report import read_run_figures
+
+    f = read_run_figures(folder, label="", seed=0)
+    if not f.found:
         return None
-    pooled = json.loads((folder / "pooled.json").read_text())[DEFAULT]
-    pairs = [r for r in _rows(folder / "results.csv") if r["method"] == DEFAULT]
-    low = min(pairs, key=lambda r: float(r["success_rate"]))
-    return {"pooled": pooled["success_rate"], "pooled_original_code": pooled.get(
-        "success_original_code"), "pairs": len(pairs), "lowest_pair": f"{low['env']} {low['task']}",
-        "lowest_pair_success": float(low["success_rate"]),
-        "toc_pooled": json.loads((folder / "pooled.json").read_text())["toc"]["success_rate"],
-        "met": pooled["success_rate"] >= 0.93 and float(low["success_rate"]) >= 0.85}
+    low, t = f.lowest_pair, f.targets()
+    return {"pooled": f.default_pooled, "pooled_original_code": f.default_pooled_original,
+            "pairs": len(f.default_pairs or {}),
+            "lowest_pair": f"{low.env} {low.task}" if low else None,
+            "lowest_pair_success": low.success if low else None, "toc_pooled": f.toc_pooled,
+            "met": bool(t.pooled_met and t.every_pair_met)}
 
 
 def chapter3(folder: Path) -> dict | None:
+    """The Chapter 3 report's own reading of a folder (``bedside.study.headline_figures``)."""
+    from taskcentric.bedside.study import headline_figures, read_tables
+
     if not (folder / "randomized.csv").is_file():
         return None
-    rand = {(r["task"], r["condition"]): r for r in _rows(folder / "randomized.csv")}
-    full = rand[("all", "full")]
-    t31 = {r["condition"]: r for r in _rows(folder / "table_3_1.csv")}
-    faults = _rows(folder / "faults.csv")
-    home = _rows(folder / "home.csv")
-    violations = sum(int(r["safety_violations"]) for r in faults)
-    ok31 = t31["full"]["successes"] == t31["full"]["trials"]
-    return {"randomized_full": float(full["success_rate"]),
-            "randomized_full_ci": [float(full["ci_low"]), float(full["ci_high"])],
-            "randomized_trials": int(full["trials"]),
-            "table_3_1_full": f"{t31['full']['successes']}/{t31['full']['trials']}",
-            "home": f"{sum(r['success'] == 'True' for r in home)}/{len(home)}",
-            "fault_runs": len(faults), "safety_violations": violations,
-            "met": float(full["success_rate"]) >= 0.95 and ok31 and violations == 0}
+    h = headline_figures(read_tables(folder))
+    k, n, lo, hi = h.randomized or (0, 0, float("nan"), float("nan"))
+    return {"randomized_full": k / n if n else None, "randomized_full_ci": [lo, hi],
+            "randomized_trials": n,
+            "table_3_1_full": f"{h.full[0]}/{h.full[1]}" if h.full else None,
+            "home": f"{h.home[0]}/{h.home[1]}" if h.home else None,
+            "fault_runs": h.faults[0] if h.faults else 0,
+            "safety_violations": h.faults[1] if h.faults else None,
+            "unmet": h.unmet(), "met": not h.unmet()}
 
 
 def chapter4(folder: Path) -> dict | None:
-    if not (folder / "model_gap.csv").is_file():
+    """The Chapter 4 report's reading of a folder (``dressing.study.read_model_gap``: the
+    model-gap trials, matched-model trials left out) against the report's targets."""
+    from taskcentric.dressing.study import (
+        ARM_FRACTION_TARGET,
+        EXECUTION_TARGET,
+        read_model_gap,
+    )
+
+    run = read_model_gap(folder)
+    if run is None or not run.trials:
         return None
-    rows = _rows(folder / "model_gap.csv")
-    pooled = {r["participant"]: r for r in rows if r["perturbation"] == "pooled"}
-    trials = _rows(folder / "model_gap_trials.csv")
-    fr = [float(r["arm_fraction"]) for r in trials]
-    per = {n: {"success": float(r["success_rate"]), "trials": int(r["trials"]),
-               "arm_fraction": float(r["arm_fraction_mean"])} for n, r in pooled.items()}
+    per: dict[str, dict] = {}
+    for t in run.trials:
+        p = per.setdefault(t["participant"], {"k": 0, "trials": 0, "fractions": []})
+        p["k"] += t["success"]
+        p["trials"] += 1
+        p["fractions"].append(t["arm_fraction"])
+    out = {n: {"success": p["k"] / p["trials"], "trials": p["trials"],
+               "arm_fraction": sum(p["fractions"]) / p["trials"]} for n, p in per.items()}
+    fr = [t["arm_fraction"] for t in run.trials]
     mean_fraction = sum(fr) / len(fr)
-    return {"seed": MODEL_GAP_SEED, "participants": per, "trials": len(trials),
-            "success_all_trials": sum(r["success"] == "True" for r in trials) / len(trials),
+    return {"seed": run.seed, "participants": out, "trials": len(run.trials),
+            "success_all_trials": sum(t["success"] for t in run.trials) / len(run.trials),
             "arm_fraction_mean": mean_fraction,
-            "met": all(v["success"] >= 0.90 for v in per.values()) and mean_fraction >= 0.9}
+            "met": all(v["success"] >= EXECUTION_TARGET for v in out.values())
+            and mean_fraction >= ARM_FRACTION_TARGET}
 
 
 READERS = {"chapter2": chapter2, "chapter3": chapter3}
